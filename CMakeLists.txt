@@ -15,10 +15,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 
-# The FE reference (issue 3) and the fluids (issue 6) are still being completed: their tests do not
-# all pass yet, so they are opt-in (`make test CMAKE_FLAGS="-DSPHFEM_WITH_DEALII=ON -DSPHFEM_WITH_FLUIDS=ON"`).
-option(SPHFEM_WITH_DEALII "Build the deal.II finite-element reference solver (fem_reference/)" OFF)
-option(SPHFEM_WITH_FLUIDS "Build the weakly compressible SPH fluid solver (sph/fluid/)" OFF)
+# The FE reference is built when deal.II is found (a warning says when it is not); the SPH side
+# (solids and fluids) builds and tests without it: -DSPHFEM_WITH_DEALII=OFF.
+option(SPHFEM_WITH_DEALII "Build the deal.II finite-element reference solver (fem_reference/)" ON)
+option(SPHFEM_WITH_FLUIDS "Build the weakly compressible SPH fluid solver (sph/fluid/)" ON)
 option(SPHFEM_NATIVE "Compile with -march=native" ON)
 option(SPHFEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHFEM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)

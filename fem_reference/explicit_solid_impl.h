@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <ctime>
 #include <limits>
 #include <stdexcept>
@@ -38,6 +40,24 @@ inline double process_cpu_seconds()
 /// Loops shorter than this run on one thread (tests and tiny meshes: the fork/join costs more).
 constexpr std::size_t kParallelMin = 256;
 
+/// Cube root of a positive normal double: exponent/3 bit guess (within ~5 %), then three Halley
+/// steps y <- y (y^3 + 2x) / (2y^3 + x) (cubic convergence: 5e-2 -> 1e-5 -> 1e-15 -> rounding);
+/// within 1e-15 of std::cbrt, at less than half its cost (it runs 8 times per element and step).
+/// Non-positive or non-finite x give garbage, which only happens with det F <= 0 (flagged).
+inline double cube_root(double x)
+{
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  bits = bits / 3 + 0x2A9F7893782DA1CEull;
+  double y;
+  std::memcpy(&y, &bits, sizeof y);
+  for (int k = 0; k < 3; ++k) {
+    const double y3 = y * y * y;
+    y *= (y3 + 2.0 * x) / (2.0 * y3 + x);
+  }
+  return y;
+}
+
 /// x^(1/dim) for the F-bar factor (Jbar/J)^(1/dim).
 template <int dim>
 inline double dim_root(double x)
@@ -45,7 +65,7 @@ inline double dim_root(double x)
   if constexpr (dim == 2)
     return std::sqrt(x);
   else
-    return std::cbrt(x);
+    return cube_root(x);
 }
 
 /// Per-Gauss-point output of cell_kernel (output and tests only; the step does not fill it).
@@ -122,9 +142,12 @@ template <int dim, class Law, bool mean_dilatation>
   alignas(64) double T[dim][dim][nq];
   [[maybe_unused]] alignas(64) double p[nq];
   [[maybe_unused]] double p_sum = 0.0;
+  // F-bar factors alpha_q = (Jbar / J_q)^(1/dim), in their own loop so the independent root
+  // iterations of the Gauss points overlap (inside the law loop they would run back to back).
+  alignas(64) double alphas[nq];
+  for (int q = 0; q < nq; ++q) alphas[q] = mean_dilatation ? detail::dim_root<dim>(Jbar / J[q]) : 1.0;
   for (int q = 0; q < nq; ++q) {
-    double alpha = 1.0;
-    if constexpr (mean_dilatation) alpha = detail::dim_root<dim>(Jbar / J[q]);
+    const double alpha = alphas[q];
     // Fbar written element by element into the 3x3 the law takes (plane strain: F33 = 1); no
     // small-matrix temporaries, whose copies cost store-forwarding stalls.
     materials::Mat3 F3 = materials::Mat3::Identity();

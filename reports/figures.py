@@ -12,6 +12,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import matplotlib.tri as mtri  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -68,18 +69,28 @@ def centrelines(cl, metrics, path, case_title):
 
 
 def tip_history(tip, metrics, path, case_title):
+    """Tip displacement against time: the component that moves most (x for the cylinder, y for the
+    Taylor bar), SPH against FE."""
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     t = tip["time_s"]
-    ax.plot(t, tip["sph_tip_x_m"], color="C0", label="CSPH", **SPH)
-    if "fem_tip_x_m" in tip:
-        ax.plot(t, tip["fem_tip_x_m"], color="C3", markevery=max(1, len(t) // 15), label="FE", **FE)
+    comp = max("xyz", key=lambda c: max(abs(v) for v in tip[f"sph_tip_{c}_m"]))
+    ax.plot(t, tip[f"sph_tip_{comp}_m"], color="C0", label="CSPH", **SPH)
+    if f"fem_tip_{comp}_m" in tip:
+        ax.plot(t, tip[f"fem_tip_{comp}_m"], color="C3", markevery=max(1, len(t) // 15), label="FE", **FE)
         th = (metrics or {}).get("tip_history", {})
         sub = (f"max |u_SPH - u_FE| = {th.get('max_distance_m', float('nan')):.3g} m "
                f"({pct(th.get('max_rel', float('nan')))} of max |u_FE|)")
     else:
         sub = "FE reference not run"
-    ax.set_xlabel("time t (s)")
-    ax.set_ylabel("tip displacement u_x (m)")
+    small = max(t) < 1e-3
+    if small:
+        ax.lines[0].set_xdata(np.array(t) * 1e6)
+        for line in ax.lines[1:]:
+            line.set_xdata(np.array(t) * 1e6)
+        ax.relim()
+        ax.autoscale_view()
+    ax.set_xlabel("time t (µs)" if small else "time t (s)")
+    ax.set_ylabel(f"tip displacement u_{comp} (m)")
     ax.set_title(f"{case_title}: tip displacement\n{sub}", fontsize=11)
     ax.legend()
     return _save(fig, path)
@@ -98,21 +109,26 @@ def midplane(mp, field, path, title, unit, label):
                              squeeze=False, sharex=True, sharey=True)
     mappable = None
     errors = []
+    # Small bodies (the Taylor bar) are drawn in mm so the tick labels stay legible.
+    extent = max(max(mp["Y_m"]) - min(mp["Y_m"]), max(mp["X_m"]) - min(mp["X_m"]))
+    scale, unit_len = (1e3, "mm") if extent < 0.1 else (1.0, "m")
     for j, t in enumerate(times):
         rows = select(mp, time_s=t)
         X, Y = np.array(rows["X_m"]), np.array(rows["Y_m"])
         tri_ref = mtri.Triangulation(X, Y)  # topology from the reference section (convex: no bridging)
         for i, s in enumerate(solvers):
             ax = axes[i][j]
-            tri = mtri.Triangulation(np.array(rows[f"{s}_x_m"]), np.array(rows[f"{s}_y_m"]), tri_ref.triangles)
+            tri = mtri.Triangulation(scale * np.array(rows[f"{s}_x_m"]), scale * np.array(rows[f"{s}_y_m"]),
+                                     tri_ref.triangles)
             mappable = ax.tripcolor(tri, np.array(rows[f"{s}_{field}"]), shading="gouraud", vmin=vmin, vmax=vmax,
                                     cmap="viridis")
             ax.set_aspect("equal")
-            ax.set_title(f"{SOLVER_LABEL[s]}, t = {t:g} s", fontsize=10)
+            ax.set_title(f"{SOLVER_LABEL[s]}, t = {t * 1e6:g} µs" if t < 1e-3 else f"{SOLVER_LABEL[s]}, t = {t:g} s",
+                         fontsize=10)
             if i == len(solvers) - 1:
-                ax.set_xlabel("x (m)")
+                ax.set_xlabel(f"x ({unit_len})")
             if j == 0:
-                ax.set_ylabel("y (m)")
+                ax.set_ylabel(f"y ({unit_len})")
         if len(solvers) == 2:
             a, b = np.array(rows[f"sph_{field}"]), np.array(rows[f"fem_{field}"])
             if np.max(np.abs(b)) > 0:
@@ -122,6 +138,14 @@ def midplane(mp, field, path, title, unit, label):
            else "FE reference not run")
     fig.suptitle(f"{title}\n{sub}", fontsize=11)
     return _save(fig, path)
+
+
+def _spacing_ticks(ax, errors_csv):
+    """Label the x axis at the study's spacings only (log axes otherwise crowd their minor labels)."""
+    hs = sorted(set(errors_csv["spacing_m"]))
+    ax.set_xticks(hs)
+    ax.set_xticklabels([f"{h:g}" for h in hs])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
 
 
 def convergence(conv, errors_csv, metric_keys, path, title):
@@ -150,6 +174,7 @@ def convergence(conv, errors_csv, metric_keys, path, title):
                 ax.loglog(hh, c * hh ** o, ls=":", color=line.get_color(), lw=1.2)
         ax.set_xlabel("node spacing h (m)")
         ax.set_ylabel(label)
+        _spacing_ticks(ax, errors_csv)
         ax.set_title(key, fontsize=10)
         ax.legend(fontsize=8)
     ref = conv.get("reference", {}).get("note", "")

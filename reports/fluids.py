@@ -89,8 +89,9 @@ def _surge_front_figure(outputs_dir, figures_dir):
         ax.plot(Te, Ze, mk, mfc="none", color="k", label='Martin & Moyce 1952, a = %g in' % size)
     tank = an["tank_length_m"] / a
     ax.axhline(tank, color="0.6", ls=":", lw=1)
-    ax.text(0.2, tank + 0.05, "right wall", color="0.4", fontsize=8)
-    ax.set_xlim(0, max(4.0, min(T[-1], 8.0)))
+    t_max = max(4.0, min(T[-1], 8.0))
+    ax.text(0.98 * t_max, tank + 0.05, "right wall", color="0.4", fontsize=8, ha="right")  # clear of the legend
+    ax.set_xlim(0, t_max)
     ax.set_ylim(1.0, tank + 0.8)
     ax.set_xlabel(r"$T = t\,\sqrt{2g/a}$")
     ax.set_ylabel(r"surge front $Z/a$")
@@ -125,13 +126,13 @@ def _panels_2d(outputs_dir, figures_dir):
     n = len(data)
     cols = min(n, 4)
     rows = int(math.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.2 * rows), squeeze=False, constrained_layout=True)
     pmax = max(np.percentile(d[:, 5], 99) for _, d in data) or 1.0
     for k, (t, d) in enumerate(data):
         ax = axes[k // cols][k % cols]
         sc = ax.scatter(d[:, 1] / a, d[:, 2] / a, c=d[:, 5], s=1.0, cmap="viridis", vmin=0, vmax=pmax, lw=0)
         ax.set_xlim(0, L / a)
-        ax.set_ylim(0, 2.6)
+        ax.set_ylim(0, 4.0)
         ax.set_aspect("equal")
         ax.set_title("t = %.2f s (T = %.2f)" % (t, t * math.sqrt(2 * g / a)), fontsize=9)
         ax.tick_params(labelsize=7)
@@ -162,13 +163,15 @@ def _panels_3d(outputs_dir, figures_dir):
     for k, (t, d) in enumerate(data):
         side, top = axes[k][0], axes[k][1]
         order = np.argsort(d[:, 3])
-        side.scatter(d[order, 1], d[order, 2], c=d[order, 4], s=0.3, cmap="viridis", lw=0)
+        side.scatter(d[order, 1], d[order, 2], c=d[order, 4], s=0.8, cmap="viridis", vmin=0.0,
+                     vmax=2.0 * math.sqrt(an["gravity_m_s2"] * an.get("column_height_m", 0.3)), lw=0)
         side.set_xlim(0, L)
         side.set_ylim(0, 0.6)
         side.set_aspect("equal")
         side.set_ylabel("t = %.2f s\ny [m]" % t, fontsize=8)
         order = np.argsort(d[:, 2])
-        top.scatter(d[order, 1], d[order, 3], c=d[order, 2], s=0.3, cmap="Blues", lw=0)
+        top.scatter(d[order, 1], d[order, 3], c=d[order, 2], s=0.8, cmap="viridis", vmin=0.0,
+                    vmax=an.get("column_height_m", 0.3), lw=0)
         if an.get("cylinder"):
             cx, cz = an["cylinder_centre_m"]
             top.add_patch(plt.Circle((cx, cz), an["cylinder_radius_m"], color="0.3"))

@@ -220,7 +220,10 @@ def convergence_section(page, conv_dir, all_checks):
             page.figure(png, "Errors against spacing (log-log) with least-squares slopes over the finest three levels.")
             png = figures.runtime_vs_error(conv, errs, keys[0][0], keys[0][1],
                                            os.path.join(page.fig_dir, f"conv_{name}_runtime.png"), title)
-            page.figure(png, "Run time against error, both solvers, same machine (see the table above).")
+            page.figure(png, "Run time against error, both solvers, same machine (see the table above). The errors "
+                             "are against the reference run, so the solver that provides the reference (FE) has no "
+                             "point at its finest level and its coarser errors omit the reference's own error. Wall "
+                             "times are as measured: a machine shared with other jobs inflates them.")
     shown = ("centreline.max_rel", "centreline.rms_rel", "tip_history.max_rel", "field.displacement.l2_rel",
              "field.displacement.linf_rel", "field.von_mises_stress.l2_rel", "field.equivalent_plastic_strain.l2_rel",
              "taylor.final_length_rel_diff", "taylor.impact_radius_rel_diff", "taylor.max_plastic_strain_rel_diff")

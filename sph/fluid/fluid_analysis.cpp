@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace sphfem::sph::fluid {
 
@@ -127,27 +128,42 @@ double surge_front(const FluidSolver<dim>& s)
 }
 
 template <int dim>
-std::size_t particles_outside(const FluidSolver<dim>& s)
+double wall_penetration(const FluidSolver<dim>& s, std::size_t a)
 {
   const auto& f = s.scene().fluid;
-  if (f.walls == "none") return 0;
-  std::size_t count = 0;
-  for (std::size_t a = 0; a < s.n_fluid(); ++a) {
-    bool out = false;
+  double depth = -std::numeric_limits<double>::infinity();
+  if (f.walls != "none")
     for (int d = 0; d < dim; ++d) {
       if (f.periodic[d]) continue;
       const double lo = f.domain_origin[d], hi = lo + f.domain_size[d];
-      out = out || s.x[a][d] < lo || (s.x[a][d] > hi && !(d == 1 && f.walls == "open_top"));
+      depth = std::max(depth, lo - s.x[a][d]);
+      if (!(d == 1 && f.walls == "open_top")) depth = std::max(depth, s.x[a][d] - hi);
     }
-    if constexpr (dim == 3) {
-      if (f.cylinder) {
-        const double ax = s.x[a][0] - f.cylinder_centre[0], az = s.x[a][2] - f.cylinder_centre[2];
-        out = out || ax * ax + az * az < f.cylinder_radius * f.cylinder_radius;
-      }
+  if constexpr (dim == 3) {
+    if (f.cylinder) {
+      const double ax = s.x[a][0] - f.cylinder_centre[0], az = s.x[a][2] - f.cylinder_centre[2];
+      depth = std::max(depth, f.cylinder_radius - std::sqrt(ax * ax + az * az));
     }
-    if (out) ++count;
   }
+  return depth;
+}
+
+template <int dim>
+std::size_t particles_outside(const FluidSolver<dim>& s)
+{
+  const double tolerance = 0.5 * s.spacing();
+  std::size_t count = 0;
+  for (std::size_t a = 0; a < s.n_fluid(); ++a)
+    if (wall_penetration<dim>(s, a) > tolerance) ++count;
   return count;
+}
+
+template <int dim>
+double max_wall_penetration(const FluidSolver<dim>& s)
+{
+  double depth = 0.0;
+  for (std::size_t a = 0; a < s.n_fluid(); ++a) depth = std::max(depth, wall_penetration<dim>(s, a));
+  return depth / s.spacing();
 }
 
 double log_slope(const std::vector<double>& t, const std::vector<double>& a)
@@ -177,5 +193,9 @@ template double surge_front<2>(const FluidSolver<2>&);
 template double surge_front<3>(const FluidSolver<3>&);
 template std::size_t particles_outside<2>(const FluidSolver<2>&);
 template std::size_t particles_outside<3>(const FluidSolver<3>&);
+template double max_wall_penetration<2>(const FluidSolver<2>&);
+template double max_wall_penetration<3>(const FluidSolver<3>&);
+template double wall_penetration<2>(const FluidSolver<2>&, std::size_t);
+template double wall_penetration<3>(const FluidSolver<3>&, std::size_t);
 
 }  // namespace sphfem::sph::fluid

@@ -54,10 +54,21 @@ LayerProfile hydrostatic_profile(const FluidSolver<dim>& s);
 template <int dim>
 double surge_front(const FluidSolver<dim>& s);
 
-/// Fluid particles outside the tank: beyond a wall plane (the open top excepted) or inside the
-/// cylinder obstacle. Zero means no leakage.
+/// Depth [m] by which fluid particle a lies behind a wall surface (the open top excepted) or inside
+/// the cylinder obstacle; <= 0 when it is in the fluid region.
+template <int dim>
+double wall_penetration(const FluidSolver<dim>& s, std::size_t a);
+
+/// Fluid particles that leaked: deeper behind a wall surface than the first layer of boundary
+/// particles (half a spacing). A particle pressed against a wall can sit a fraction of a spacing
+/// past the geometric surface (the particle wall resolves it to O(dx)); behind the first boundary
+/// layer it has passed through the wall. Zero means no leakage.
 template <int dim>
 std::size_t particles_outside(const FluidSolver<dim>& s);
+
+/// Largest wall_penetration over the fluid particles, as a fraction of the spacing.
+template <int dim>
+double max_wall_penetration(const FluidSolver<dim>& s);
 
 /// Least-squares slope of ln(a) against t.
 double log_slope(const std::vector<double>& t, const std::vector<double>& a);

@@ -62,6 +62,7 @@ void FluidRecorder<dim>::record(bool frame)
     pscale += s.mass[a] * s.v[a].norm();
   }
   const std::size_t outside = particles_outside<dim>(s);
+  max_penetration_ = std::max(max_penetration_, max_wall_penetration<dim>(s));
   if (first_) {
     first_ = false;
     p0_ = p;
@@ -110,7 +111,11 @@ void FluidRecorder<dim>::record(bool frame)
   }
   history_.add_row(row);
 
-  if (!frame || !s.scene().output.vtu) return;
+  if (!frame) return;
+  if (!s.scene().output.vtu) {
+    history_.flush();  // the last good history stays on disk even without frames
+    return;
+  }
   const std::size_t n = s.size();
   // Rows in id order.
   std::vector<std::size_t> by_id(n);
@@ -182,6 +187,7 @@ nlohmann::json FluidRecorder<dim>::summary_fields() const
   j["dissipated_J"] = s.dissipated_energy();
   j["max_density_ratio"] = max_density_ratio_;
   j["max_particles_outside"] = max_outside_;
+  j["max_wall_penetration_spacings"] = max_penetration_;
   j["frames"] = series_.size();
   nlohmann::json m;
   m["kind"] = analysis_;

@@ -2,8 +2,8 @@
 //   DIR/sph/history.csv        one row per output time, units in the column names:
 //                              energies (kinetic, internal sum m pi(rho), gravity potential Eq. 6 with
 //                              periodic wraps undone, dissipated = work of viscous and damping forces,
-//                              total), momentum, largest speed and density ratio, particles outside the
-//                              tank (leakage), and the case columns (surge front; Poiseuille centreline
+//                              total), momentum, largest speed and density ratio, particles that leaked
+//                              (deeper behind a wall than its first boundary layer), and the case columns (surge front; Poiseuille centreline
 //                              and profile error; Taylor-Green amplitude and its analytic value;
 //                              hydrostatic error).
 //   DIR/sph/frames/sph.pvd     VTU frames of all particles in id order (fluid first, then boundary):
@@ -60,6 +60,7 @@ class FluidRecorder {
   double momentum_drift_ = 0.0, energy_error_ = 0.0, last_energy_ = 0.0, last_kinetic_ = 0.0;
   double max_density_ratio_ = 0.0;
   std::size_t max_outside_ = 0;
+  double max_penetration_ = 0.0;  ///< deepest wall penetration seen, in spacings
   std::vector<double> times_, amplitudes_;  ///< Taylor-Green mode amplitude
   nlohmann::json snapshots_ = nlohmann::json::array();
 };

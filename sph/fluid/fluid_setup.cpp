@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include <fmt/format.h>
@@ -34,6 +35,80 @@ double lattice_mass(double rest_density, const Eigen::Matrix<double, dim, 1>& sp
   }
   return rest_density / sum;
 }
+
+namespace {
+
+/// Masses of the cylinder's boundary particles such that those within one kernel support of the
+/// fluid region have summation density rho0 when the tank is full (their neighbours: the other
+/// boundary particles and the fluid lattice filling the domain outside the obstacle). The rings are
+/// not a lattice, and uncorrected they would push the fluid away at rest (up to 20 % excess density at
+/// R = 2.4 dx). The planar walls continue the fluid lattice and keep m (correcting their second layer,
+/// whose support is cut by the wall thickness, was measured to spoil the hydrostatic profile).
+/// A few Jacobi sweeps m_w <- m_w rho0 / rho_w over the ring particles [first_ring, end).
+template <int dim>
+void calibrate_boundary_masses(FluidSetup<dim>& out, const Scene& s, const Eigen::Matrix<double, dim, 1>& dx_dom,
+                               KernelType type, double m, std::size_t first_ring)
+{
+  using Point = Eigen::Matrix<double, dim, 1>;
+  const std::size_t nb = out.x.size() - out.n_fluid;
+  if (nb == 0 || first_ring >= out.x.size()) return;
+  const auto& f = s.fluid;
+  const Kernel<dim> kernel(type, out.smoothing_length);
+  // The full tank: the domain's interior lattice outside the cylinder, near the boundary only.
+  std::array<int, dim> cells;
+  for (int d = 0; d < dim; ++d) cells[d] = std::max(1, static_cast<int>(std::lround(f.domain_size[d] / dx_dom[d])));
+  const double reach = kernel.support() + out.spacing;
+  std::vector<Point> pts;
+  std::array<int, dim> i{};
+  for (;;) {
+    Point p;
+    double wall_dist = std::numeric_limits<double>::infinity();
+    for (int d = 0; d < dim; ++d) {
+      p[d] = f.domain_origin[d] + (i[d] + 0.5) * dx_dom[d];
+      if (!f.periodic[d] && f.walls != "none") {
+        wall_dist = std::min(wall_dist, p[d] - f.domain_origin[d]);
+        if (!(d == 1 && f.walls == "open_top")) wall_dist = std::min(wall_dist, f.domain_origin[d] + f.domain_size[d] - p[d]);
+      }
+    }
+    bool inside_obstacle = false;
+    if constexpr (dim == 3) {
+      if (f.cylinder) {
+        const double rc = std::hypot(p[0] - f.cylinder_centre[0], p[2] - f.cylinder_centre[2]);
+        inside_obstacle = rc < f.cylinder_radius;
+        wall_dist = std::min(wall_dist, rc - f.cylinder_radius);
+      }
+    }
+    if (!inside_obstacle && wall_dist < reach) pts.push_back(p);
+    int d = 0;
+    while (d < dim && ++i[d] >= cells[d]) i[d] = 0, ++d;
+    if (d == dim) break;
+  }
+  const std::size_t nv = pts.size();
+  pts.insert(pts.end(), out.x.begin() + out.n_fluid, out.x.end());
+  std::vector<double> mass(pts.size(), m);
+  PeriodicBox<dim> box = out.box;
+  NeighbourList<dim> list;
+  list.build(pts, kernel.support(), box, nv);  // boundary rows kept only next to the virtual fluid
+  const auto& rows = list.rows();
+  for (int sweep = 0; sweep < 6; ++sweep) {
+    std::vector<double> next = mass;
+#pragma omp parallel for schedule(static)
+    for (std::size_t a = nv + (first_ring - out.n_fluid); a < pts.size(); ++a) {
+      if (rows.row_size(a) == 0) continue;
+      double rho = 0.0;
+      for (auto k = rows.offset[a]; k < rows.offset[a + 1]; ++k) {
+        Point dxv = pts[a] - pts[rows.index[k]];
+        box.minimum_image(dxv);
+        rho += mass[rows.index[k]] * kernel.value(dxv.norm());
+      }
+      next[a] = mass[a] * f.density / rho;
+    }
+    mass.swap(next);
+  }
+  for (std::size_t b = 0; b < nb; ++b) out.mass[out.n_fluid + b] = mass[nv + b];
+}
+
+}  // namespace
 
 template <int dim>
 FluidSetup<dim> build_fluid_setup(const Scene& s)
@@ -122,6 +197,7 @@ FluidSetup<dim> build_fluid_setup(const Scene& s)
   }
 
   // Rigid cylinder: rings of boundary particles inside its surface.
+  const std::size_t first_ring = out.x.size();
   if constexpr (dim == 3) {
     if (f.cylinder) {
       const double R = f.cylinder_radius, ds = out.spacing;
@@ -151,6 +227,7 @@ FluidSetup<dim> build_fluid_setup(const Scene& s)
   }
   const std::size_t n = out.x.size();
   out.mass.assign(n, m);
+  calibrate_boundary_masses<dim>(out, s, dx_dom, kernel, m, first_ring);
   out.wall_normal.insert(out.wall_normal.begin(), out.n_fluid, Point::Zero());
   out.wall_distance.insert(out.wall_distance.begin(), out.n_fluid, 0.0);
 

@@ -100,6 +100,16 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
   // (0.25 sqrt(h / |g|)) limits of Morris, Fox & Zhu (1997, J. Comput. Phys. 136, Eqs. 22-23)
   // and Monaghan (1992). The run keeps dt fixed (symplectic leap-frog); c(rho) exceeds c0 by
   // (gamma - 1)/2 * (rho/rho0 - 1), i.e. ~3 % at the 1 % density variation of M = 0.1.
+  // Wall contact: a repulsive pair potential between fluid and boundary particles, m_a D phi(r0/r),
+  // phi(s) = s^12/12 - s^4/4 + 1/6 for r < r0 (the force of Monaghan 1994's boundary, written as a
+  // potential so that the energy stays conserved). r0 = 0.75 spacing is below the resting
+  // fluid-to-boundary distance (one spacing), so it acts only on a particle that reaches the wall
+  // surface, where the gap between two boundary particles is 0.71 spacing; D = |v|_max^2 of Eq. (35)
+  // (0.01 c0^2 when the sound speed is given), so that a particle at 2 |v|_max stops at r > 0.5 r0 and
+  // the contact time r0 / |v|_max stays far above dt.
+  contact_range_ = 0.75 * spacing_;
+  const double v_ref = scene.fluid.mach > 0.0 ? scene.fluid.reference_speed : 0.1 * eos_.sound_speed();
+  contact_strength_ = v_ref * v_ref;
   limits_.acoustic = stable_time_step(scene, h0_, eos_.sound_speed());
   limits_.viscous = viscous_ ? 0.125 * h0_ * h0_ / (viscosity_.dynamic_viscosity() / scene.fluid.density)
                              : std::numeric_limits<double>::infinity();
@@ -109,9 +119,15 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
 
   const bool walls = n > n_fluid_;
   passes_.push_back("kick+drift (Eq. 12)");
-  passes_.push_back(fmt::format("neighbour_list (Verlet, skin {} of the support{}, Morton reorder every {} steps{})",
-                                skin_, skin_ > 0 ? ", rebuilt after a half-skin move" : ", rebuilt every step",
-                                scene.fluid.reorder_every, periodic_ ? ", periodic" : ""));
+  // What update_neighbour_list does: a cell-list build when support + 2 max|x - x_build| reaches the
+  // list radius (every step for skin 0 and constant h), Morton reorder at the first build after
+  // sph.reorder_every steps.
+  passes_.push_back(fmt::format(
+      "neighbour_list (cell list -> Verlet rows, skin {} of the support, {}, Morton reorder at the first rebuild "
+      "after every {} steps{})",
+      skin_,
+      skin_ > 0 || variable_ ? "rebuilt when a particle has moved half the skin" : "rebuilt every step",
+      scene.fluid.reorder_every, periodic_ ? ", periodic" : ""));
   passes_.push_back(variable_ ? "density+smoothing_length (Eqs. 20, 25, 27; Newton per particle)"
                               : "density (Eq. 20)");
   passes_.push_back(fmt::format("pressure (Tait Eq. 34, k = {:.4g} Pa{})", eos_.bulk_modulus(),
@@ -121,6 +137,7 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
                           ? "wall_pressure (boundary particles: Adami 2012 extrapolation, own-density floor)"
                           : "wall_pressure (boundary particles: own summation density, Eqs. 20 and 34)");
   if (walls && viscous_) passes_.push_back("wall_velocity (no-slip ghost)");
+  if (walls) passes_.push_back("wall_contact (repulsive pair potential inside 0.75 dx, in the force loop)");
   if (viscous_)
     passes_.push_back(fmt::format("velocity_gradient+viscous_stress (Eqs. 32, 31; {})",
                                   corrected_ ? "corrected gradients" : "plain SPH gradients"));
@@ -483,7 +500,10 @@ void FluidSolver<dim>::compute_impl()
   for (int d = 0; d < dim; ++d) L[d] = image_length_[d], Lh[d] = image_half_[d];
   const double* qq = q_.data();
   const double* hh = h.data();
-#pragma omp parallel for schedule(static) reduction(+ : power, damp_power) reduction(max : bad)
+  const std::int64_t nf_signed = static_cast<std::int64_t>(nf);
+  const double r0_sq = n > nf ? contact_range_ * contact_range_ : 0.0;  // no walls: never touching
+  double contact_energy = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : power, damp_power, contact_energy) reduction(max : bad)
   for (std::size_t a = 0; a < nf; ++a) {
     double xa[dim];
     for (int d = 0; d < dim; ++d) xa[d] = P[dim * a + d];
@@ -491,8 +511,8 @@ void FluidSolver<dim>::compute_impl()
     const double ha = variable ? hh[a] : h0_;
     const double inv_ha = 1.0 / ha, norm_a = kernel_norm<dim, Shape>(inv_ha);
     // Pressure forces, branch-free over the row (grad W = 0 beyond the support): a_a = -T_a / m_a.
-    double a0 = 0.0, a1 = 0.0, a2 = 0.0;
-#pragma omp simd reduction(+ : a0, a1, a2)
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0, phi = 0.0;
+#pragma omp simd reduction(+ : a0, a1, a2, phi)
     for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
       const std::int64_t b = index[k];
       double dd[dim], r2 = 0.0;
@@ -510,10 +530,17 @@ void FluidSolver<dim>::compute_impl()
         c = m[b] * (qa * Shape::gradient_factor_q(r * inv_ha, inv_ha, norm_a) +
                     qq[b] * Shape::gradient_factor_q(r * inv_hb, inv_hb, kernel_norm<dim, Shape>(inv_hb)));  // Eq. (26)
       }
+      // Wall contact (boundary neighbours closer than r0 only): a_a += D (s^12 - s^4) / r^2 (x_a - x_b).
+      const bool touching = b >= nf_signed && r2 < r0_sq;
+      const double rs = std::max(r, 1e-3 * contact_range_), sr = contact_range_ / rs;
+      const double s2 = sr * sr, s4 = s2 * s2, s12 = s4 * s4 * s4;
+      c -= touching ? contact_strength_ * (s12 - s4) / (rs * rs) : 0.0;
+      phi += touching ? s12 / 12.0 - s4 / 4.0 + 1.0 / 6.0 : 0.0;
       a0 -= c * dd[0];
       a1 -= c * dd[1];
       if constexpr (dim == 3) a2 -= c * dd[dim - 1];
     }
+    contact_energy += m[a] * contact_strength_ * phi;
     Point total;
     total[0] = a0;
     total[1] = a1;
@@ -552,6 +579,7 @@ void FluidSolver<dim>::compute_impl()
     acc[a] = total;
     if (!std::isfinite(total.squaredNorm()) || !std::isfinite(rho[a])) bad = std::max<std::int64_t>(bad, a);
   }
+  internal_energy_ += contact_energy;
   // Trapezoidal booking of the work done by the dissipative forces.
   const double rate = -power + damp_power;
   viscous_power_ = rate;

@@ -9,15 +9,16 @@
 //                             variable h: per-particle Newton solve of rho_a(h_a) h_a^d = rho_a(t0) h_a(t0)^d
 //                             (Eqs. 20, 25) and Omega_a (Eq. 27)
 //   pressure                  Tait, Eq. (34), and internal energy pi(rho), Eq. (22)
-//   wall_pressure             rigid boundary particles (walls, cylinder): pressure extrapolated from the
-//                             fluid (Adami, Hu & Adams 2012, J. Comput. Phys. 231, 7057, Eq. 27), floored by
-//                             the pressure of the particle's own summation density, only with walls
+//   wall_pressure             rigid boundary particles (walls, cylinder): Tait pressure of their own
+//                             summation density, or extrapolated from the fluid (Adami, Hu & Adams 2012,
+//                             J. Comput. Phys. 231, 7057, Eq. 27), see "Rigid boundaries" below; only with walls
 //   wall_velocity             no-slip ghost velocity, the fluid velocity near the wall extrapolated linearly
 //                             through the wall: v_w = -(d_w / dbar_f) sum_f v_f W_wf / sum_f W_wf, d the
 //                             distances to the wall surface (Morris et al. 1997; Adami 2012 Eq. 23 uses d_w = dbar_f),
 //                             only with walls and viscosity
 //   velocity_gradient         grad v_a = sum_b v_b g_b(x_a) with corrected gradients of the current
 //                             configuration (Eqs. 3-4, 32), sigma = 2 mu dev d (Eq. 31), only when mu > 0
+//   wall_contact              short-range repulsion between fluid and boundary particles (inside the force loop)
 //   force                     pressure forces, Eq. (24) or Eq. (26); viscous forces, Eq. (33), when mu > 0
 //   gravity                   a += g (Eq. 10), only when g != 0
 //   damping                   a -= zeta v for t < damping_until (settling runs only)
@@ -35,17 +36,30 @@
 //   A_a = sigma_a L_a,  L_a = M_a^{-T},  M_a = sum_b V_b (x_b - x_a) (x) grad W_b(x_a),
 // (the self term of g, e_a of Eq. 3, gives the A_a part), so sum_a v_a . T_vis_a = sum_a V_a sigma_a : grad v_a.
 //
-// Rigid boundaries: fixed boundary particles with pressure extrapolation (Adami et al. 2012), chosen
-// over a repulsive-force wall because (i) the wall pressure follows the fluid pressure including
-// the hydrostatic part, so a column at rest has the hydrostatic pressure right up to the wall
-// (a repulsive wall holds the fluid at a force-dependent stand-off and distorts p near it),
-// (ii) it has no tuning parameter (Lennard-Jones strength, cut-off), (iii) the boundary particles
-// complete the kernel support of the fluid near walls, so the summation density does not drop
-// there, and a particle approaching a wall raises its own density and pressure (no leakage), and
-// (iv) the same particles carry the no-slip ghost velocity for the viscous term. Where the
-// extrapolated pressure vanishes (a free surface touching a wall, tension cut), the boundary
-// particle's own summation-density pressure (Crespo et al. 2007, "dynamic boundary particles")
-// takes over as a floor, so a fluid particle pressed into the wall is still pushed back.
+// Rigid boundaries (walls, cylinder): fixed boundary particles filling ceil(2h/dx) layers behind the
+// surface, which complete the kernel support of the fluid near it. Their pressure, per case
+// (domain.wall_pressure):
+//  - "summation" (default): they are constrained particles of the same Lagrangian. Their density is
+//    Eq. (20) over all neighbours and their pressure Eq. (34) with the tension cut (a wall never pulls
+//    the fluid), so Eq. (24)/(26) stay the exact -dP_int/dx_a of the fluid particles and the energy
+//    K + P_int + P_ext (boundary particles' P_int included) is conserved by the semi-discrete system:
+//    measured 1.3e-4 relative over the 2-D dam break, impact included. A fluid particle moving into a
+//    wall raises the density of the boundary particles it approaches (gamma = 7), which pushes it back,
+//    so nothing leaks, with no tuning parameter (no Lennard-Jones strength or cut-off). Its weakness:
+//    the boundary lattice is not pre-compressed, so next to a wall under a hydrostatic load the first
+//    fluid layers compress a little more than the bulk (layer-to-layer ripples of ~4 % of rho g H).
+//  - "extrapolated": the pressure is extrapolated from the fluid, p_w = [sum_f p_f W_wf + g . sum_f rho_f
+//    (x_w - x_f) W_wf] / sum_f W_wf (Adami, Hu & Adams 2012, Eq. 27), floored by the summation pressure
+//    above (which takes over where the extrapolation vanishes, at a free surface with the tension cut).
+//    The wall pressure then carries the hydrostatic gradient and a resting column has the hydrostatic
+//    pressure up to the wall (the hydrostatic_column case), but the wall force is not the gradient of
+//    an energy: over the 2-D dam break the energy rises by 13 % at the impacts.
+// With viscosity, both carry the no-slip ghost velocity (wall_velocity above). A last line of
+// defence against leakage acts with both: an isolated particle (spray) has too few neighbours to
+// compress a boundary particle, so a short-range repulsive pair potential between fluid and boundary
+// particles (Monaghan 1994's (12, 4) wall force written as a potential, energy booked in P_int) acts
+// inside r0 = 0.75 dx, below the resting fluid-to-wall distance of one spacing: it is inactive in a
+// resting or ordinarily flowing fluid and closes the gaps between boundary particles at the wall surface.
 #pragma once
 
 #include <string>
@@ -167,6 +181,7 @@ class FluidSolver {
   std::vector<double> scratch_scalar_;
   std::vector<std::int64_t> scratch_id_;
   std::vector<Mat> scratch_mat_;
+  double contact_range_ = 0.0, contact_strength_ = 0.0;  ///< wall contact r0 [m] and D [m^2/s^2]
   double image_length_[3], image_half_[3];  ///< periodic length and half of it per axis (0 and inf: not periodic)
   double max_disp2_ = 0.0;
   double internal_energy_ = 0.0, dissipated_ = 0.0, viscous_power_ = 0.0, damping_power_ = 0.0;

@@ -119,6 +119,26 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
       else
         run[n_runs++] = {axis[0][q], axis[0][q]};
     }
+    // A boundary row is kept only next to the fluid: skip at once when no stencil cell holds a
+    // partner (cells list their particles by ascending index, partners first).
+    if (i >= n_partners) {
+      bool any = false;
+      std::array<int, dim> mm{};
+      for (;;) {
+        std::array<std::int64_t, dim> k;
+        for (int d = 1; d < dim; ++d) k[d] = axis[d][mm[d]];
+        for (int rr = 0; rr < n_runs && !any; ++rr)
+          for (std::int64_t cx = run[rr][0]; cx <= run[rr][1] && !any; ++cx) {
+            k[0] = cx;
+            const std::int64_t f = flat(k);
+            any = cell_start_[f] < cell_start_[f + 1] && static_cast<std::size_t>(sorted_[cell_start_[f]]) < n_partners;
+          }
+        int d = 1;
+        while (d < dim && ++mm[d] >= count[d]) mm[d] = 0, ++d;
+        if (any || d == dim) break;
+      }
+      if (!any) return;
+    }
     std::array<int, dim> m{};
     constexpr int chunk = 16;
     double r2s[chunk];

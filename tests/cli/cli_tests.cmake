@@ -32,6 +32,7 @@ sphfem_cli_test(fluid_passes_logged 0 "sph: passes: kick\\+drift.*density \\(Eq\
 sphfem_cli_test(fluid_fem_solver 2 "fluid scenes .* run with the SPH solver only" run ${FLUIDS}/dam_break_2d/case.toml --solver fem)
 sphfem_cli_test(fluid_rejects_solid_key 2 "unknown key \"material\\.shear_modulus\"" run ${FLUIDS}/dam_break_2d/case.toml --set material.shear_modulus=1e6)
 sphfem_cli_test(describe_fluid 0 "fluid\\.mach +0\\.1 +- +Mach number" describe ${FLUIDS}/dam_break_2d/case.toml)
+sphfem_cli_test(solid_rejects_fluid_key 2 "unknown key \"fluid\\.density\"" run ${OC} --set fluid.density=1000)
 endif()
 
 # Solids: every case smoke-tested for a few steps (style.md), on both solvers where deal.II is built.

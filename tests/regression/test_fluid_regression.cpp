@@ -35,7 +35,7 @@ const char* kTank =
 std::vector<Eigen::Vector2d> by_id(const FluidSolver<2>& s)
 {
   std::vector<Eigen::Vector2d> out(s.size());
-  for (std::size_t a = 0; a < s.size(); ++a) out[s.id[a]] = s.x[a];
+  for (std::size_t a = 0; a < s.size(); ++a) out[s.id[a]] = s.unwrapped(a);  // wraps happen at list builds
   return out;
 }
 

@@ -79,7 +79,9 @@ void check_homogeneous(fem::ExplicitSolid<dim, Law>& s, const Law& law, const Ei
     abs_moment += x3.norm() * f3.norm();
     // Interior nodes of a patch: a homogeneous stress is divergence-free, and Q1 integrates
     // sum_e int P grad N_i exactly, so f_i = 0 to rounding (1e-12 of one nodal force).
-    if (interior_zero && s.nodes().tags[i] == 0) EXPECT_LE(f.norm(), 1e-12 * f_scale) << "interior node " << i;
+    if (interior_zero && s.nodes().tags[i] == 0) {
+      EXPECT_LE(f.norm(), 1e-12 * f_scale) << "interior node " << i;
+    }
   }
   // Balance: sum_i N_i = 1 and rotation invariance; 1e-12 relative to sum |f| (rounding only).
   EXPECT_LE(sum.norm(), 1e-12 * abs_sum);
@@ -265,12 +267,15 @@ TEST(FemPatch, HistoryLawRunsThroughTheSameLoops)
     const Mat3 P_law = law.evaluate(F0, h0, h1).P;
     ASSERT_GT(h1.equivalent_plastic_strain, 0.01);
     const auto qf = s.quadrature_fields();
+    double worst = 0.0;
     for (std::size_t k = 0; k < qf.first_piola.size(); ++k) {
-      // 1e-10 relative: the re-evaluation from the committed state returns to the same point of
-      // the yield surface up to the rounding of one more return map (|s|/sigma_y ~ 1e3 amplifies).
-      ASSERT_LE(max_abs(qf.first_piola[k] - P_law), 1e-10 * max_abs(P_law)) << v << " Gauss point " << k;
+      worst = std::max(worst, max_abs(qf.first_piola[k] - P_law) / max_abs(P_law));
+      // 1e-12 relative as for the elastic law: the re-evaluation from the committed state is an
+      // elastic trial step on the yield surface (f = 0 to rounding), which returns the same stress.
+      ASSERT_LE(max_abs(qf.first_piola[k] - P_law), 1e-12 * max_abs(P_law)) << v << " Gauss point " << k;
       ASSERT_NEAR(qf.equivalent_plastic_strain[k], h1.equivalent_plastic_strain, 1e-12) << v;
     }
+    std::printf("J2, %s: max relative Gauss-point stress error %.2e\n", v, worst);
   }
 }
 

@@ -116,6 +116,7 @@ TEST(FemDynamics, FreeVibrationConservesEnergyOverTenPeriods)
     opt.quiet = true;
     const auto j = fem::run_fem_solid<2>(scene, opt);
     EXPECT_EQ(j["status"], "completed");
+    std::printf("bar, 40 elements, %s, 10 periods: energy error %.3e\n", vol, j["energy_error_rel"].get<double>());
     EXPECT_LT(j["energy_error_rel"].get<double>(), 5e-3) << vol;
   }
   // 3-D cantilever (the oscillating cylinder's set-up on a box): transverse velocity, base fixed,
@@ -127,6 +128,7 @@ TEST(FemDynamics, FreeVibrationConservesEnergyOverTenPeriods)
   opt.out_dir = "fem_cantilever_energy";
   opt.quiet = true;
   const auto j = fem::run_fem_solid<3>(scene, opt);
+  std::printf("3-D cantilever, 10 s: energy error %.3e\n", j["energy_error_rel"].get<double>());
   EXPECT_LT(j["energy_error_rel"].get<double>(), 5e-3);
 }
 
@@ -149,6 +151,9 @@ TEST(FemDynamics, FreeBodyConservesMomentum)
     opt.max_steps = 2000;
     const auto j = fem::run_fem_solid<3>(scene, opt);
     ASSERT_EQ(j["n_steps"].get<long>(), 2000);
+    std::printf("free body, %s: momentum drift %.2e, angular momentum drift %.2e, energy error %.2e\n", vol,
+                j["momentum_drift_rel"].get<double>(), j["angular_momentum_drift_rel"].get<double>(),
+                j["energy_error_rel"].get<double>());
     EXPECT_LT(j["momentum_drift_rel"].get<double>(), 1e-12) << vol;
     EXPECT_LT(j["angular_momentum_drift_rel"].get<double>(), 1e-12) << vol;
   }
