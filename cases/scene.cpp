@@ -16,6 +16,30 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
 namespace {
 
+/// [time] keys common to solids and fluids.
+void read_time_keys(CaseReader& r, Scene& s)
+{
+  s.time.end = r.real("time.end", "s", "end time", Range::positive());
+  s.time.courant = r.real("time.courant", "-", "Courant number alpha of Eq. (13)", Range::open_closed(0.0, 1.0));
+}
+
+/// [output] keys common to solids and fluids.
+void read_output_keys(CaseReader& r, Scene& s)
+{
+  s.output.interval = r.real("output.interval", "s", "time between VTU frames and history rows", Range::positive());
+  s.output.vtu = r.boolean_or("output.vtu", true, "write the VTU/PVD series");
+  s.output.vtu_interval = r.real_or("output.vtu_interval", 0.0, "s",
+                                    "time between VTU frames, a multiple of output.interval (0: every interval)",
+                                    Range::non_negative());
+  if (s.output.vtu_interval > 0.0) {
+    const double k = s.output.vtu_interval / s.output.interval;
+    if (k < 1.0 - 1e-9 || std::abs(k - std::round(k)) > 1e-6)
+      r.fail("output.vtu_interval", fmt::format("expected a whole multiple of output.interval = {} s", s.output.interval));
+  }
+  s.output.progress_every =
+      r.integer_or("output.progress_every", 500, "steps between progress lines", Range::closed(1, 1e9));
+}
+
 /// The keys of a fluid scene (issue 6). Shared sections (time, output, sph) are read with the same
 /// names, units and ranges as for solids.
 void load_fluid_keys(CaseReader& r, Scene& s)
@@ -108,25 +132,13 @@ void load_fluid_keys(CaseReader& r, Scene& s)
   s.gravity = r.vec3_or("body.gravity", {0, 0, 0}, "m/s^2", "gravitational acceleration g of Eq. (10)");
 
   // Time (same keys as solids).
-  s.time.end = r.real("time.end", "s", "end time", Range::positive());
-  s.time.courant = r.real("time.courant", "-", "Courant number alpha of Eq. (13)", Range::open_closed(0.0, 1.0));
+  read_time_keys(r, s);
   if (f.damping_rate > 0.0)
     f.damping_until = r.real_or("fluid.damping_until", s.time.end, "s", "the settling damping acts for t < this",
                                 Range::non_negative());
 
   // Output (same keys as solids).
-  s.output.interval = r.real("output.interval", "s", "time between VTU frames and history rows", Range::positive());
-  s.output.vtu = r.boolean_or("output.vtu", true, "write the VTU/PVD series");
-  s.output.vtu_interval = r.real_or("output.vtu_interval", 0.0, "s",
-                                    "time between VTU frames, a multiple of output.interval (0: every interval)",
-                                    Range::non_negative());
-  if (s.output.vtu_interval > 0.0) {
-    const double k = s.output.vtu_interval / s.output.interval;
-    if (k < 1.0 - 1e-9 || std::abs(k - std::round(k)) > 1e-6)
-      r.fail("output.vtu_interval", fmt::format("expected a whole multiple of output.interval = {} s", s.output.interval));
-  }
-  s.output.progress_every =
-      r.integer_or("output.progress_every", 500, "steps between progress lines", Range::closed(1, 1e9));
+  read_output_keys(r, s);
 
   // SPH.
   s.sph.kernel = r.choice_or("sph.kernel", "wendland_c2", {"wendland_c2", "cubic_spline"}, "SPH kernel (support 2h)");
@@ -250,26 +262,14 @@ Scene load_scene(CaseReader& r)
   s.gravity = r.vec3_or("body.gravity", {0, 0, 0}, "m/s^2", "gravitational acceleration g of Eq. (10)");
 
   // Time
-  s.time.end = r.real("time.end", "s", "end time", Range::positive());
-  s.time.courant = r.real("time.courant", "-", "Courant number alpha of Eq. (13)", Range::open_closed(0.0, 1.0));
+  read_time_keys(r, s);
   s.time.step = r.real_or("time.step", 0.0, "s",
                           "fixed step overriding Eq. (13), for stability studies; rounded down to divide output.interval "
                           "(0: the time.courant rule)",
                           Range::non_negative());
 
   // Output
-  s.output.interval = r.real("output.interval", "s", "time between VTU frames and history rows", Range::positive());
-  s.output.vtu = r.boolean_or("output.vtu", true, "write the VTU/PVD series");
-  s.output.vtu_interval = r.real_or("output.vtu_interval", 0.0, "s",
-                                    "time between VTU frames, a multiple of output.interval (0: every interval)",
-                                    Range::non_negative());
-  if (s.output.vtu_interval > 0.0) {
-    const double k = s.output.vtu_interval / s.output.interval;
-    if (k < 1.0 - 1e-9 || std::abs(k - std::round(k)) > 1e-6)
-      r.fail("output.vtu_interval", fmt::format("expected a whole multiple of output.interval = {} s", s.output.interval));
-  }
-  s.output.progress_every =
-      r.integer_or("output.progress_every", 500, "steps between progress lines", Range::closed(1, 1e9));
+  read_output_keys(r, s);
 
   // SPH
   s.sph.kernel = r.choice_or("sph.kernel", "wendland_c2", {"wendland_c2", "cubic_spline"}, "SPH kernel (support 2h)");

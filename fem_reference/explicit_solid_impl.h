@@ -16,6 +16,7 @@
 #include <omp.h>
 
 #include "cases/initial_conditions.h"
+#include "cases/run_loop.h"
 #include "fem_reference/explicit_solid.h"
 #include "io/atomic_file.h"
 #include "io/run_info.h"
@@ -26,16 +27,6 @@ namespace sphfem::fem {
 namespace detail {
 
 using materials::Mat3;
-
-/// Relative departure of the total energy that stops a run as unstable (as sph/total_lagrangian.cpp).
-constexpr double kEnergyBlowUp = 0.5;
-/// CPU time of the process, all threads [s] (the steps' cost on a shared machine).
-inline double process_cpu_seconds()
-{
-  timespec t;
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 /// Loops shorter than this run on one thread (tests and tiny meshes: the fork/join costs more).
 constexpr std::size_t kParallelMin = 256;
@@ -501,17 +492,15 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   io::make_directories(opt.out_dir);
   io::SolidRecorder<dim> rec(opt.out_dir, "fem", scene_, nodes_, mass);
 
-  // The SPH side's rule (sph/total_lagrangian.cpp): outputs land on whole steps.
-  const long per_output = std::max(1L, static_cast<long>(std::ceil(scene_.output.interval / dt_ - 1e-9)));
-  const double dt = scene_.output.interval / per_output;
-  long n_steps = static_cast<long>(std::ceil(scene_.time.end / dt - 1e-9));
-  if (opt.max_steps >= 0) n_steps = std::min(n_steps, opt.max_steps);
+  // The SPH side's schedule (cases/run_loop.h): outputs land on whole steps.
+  const auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
+  const double dt = sched.dt;
   const char* vol_name = volumetric_ == Volumetric::mean_dilatation ? "mean_dilatation" : "full";
 
   if (!opt.quiet) {
     fmt::print("fem: {} nodes, {} Q1 elements ({} Gauss points, {}), deal.II {}, dt = {:.4e} s (Courant {}, c = "
                "{:.4g} m/s), {} steps, {} threads\n",
-               n, nc, nq, vol_name, dealii_version(), dt, scene_.time.courant, wave_speed_, n_steps,
+               n, nc, nq, vol_name, dealii_version(), dt, scene_.time.courant, wave_speed_, sched.n_steps,
                omp_get_max_threads());
     fmt::print("fem: passes: {}\n", fmt::join(passes_, " -> "));
   }
@@ -545,58 +534,31 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   const auto t_setup = clock::now();
   write(0);
 
-  double t_output = 0.0, t_steps = 0.0, cpu_steps = 0.0;
-  std::string status = "completed", message;
-  long done = 0;
-  try {
-    for (long k = 1; k <= n_steps; ++k) {
-      const auto t0 = clock::now();
-      const double c0 = detail::process_cpu_seconds();
-      step(dt);
-      check_state(k, k * dt);
-      t_steps += std::chrono::duration<double>(clock::now() - t0).count();
-      cpu_steps += detail::process_cpu_seconds() - c0;
-      done = k;
-      if ((k % per_output == 0) || k == n_steps) {
-        const auto t1 = clock::now();
-        write(k);
-        t_output += std::chrono::duration<double>(clock::now() - t1).count();
-        if (rec.energy_error() > detail::kEnergyBlowUp)
-          throw InstabilityError(fmt::format("unstable at step {} (t = {:.6e} s): total energy {:.6e} J departs "
-                                             "from the initial {:.6e} J by {:.0f} % (bound {:.0f} %)",
-                                             k, k * dt, rec.last_total_energy(), rec.initial_energy(),
-                                             100 * rec.energy_error(), 100 * detail::kEnergyBlowUp));
-      }
-      if (!opt.quiet && (k % scene_.output.progress_every == 0 || k == n_steps))
+  const LoopResult loop = run_step_loop(
+      sched, rec, opt, scene_.output.progress_every,
+      [&](long k) {
+        step(dt);
+        check_state(k, k * dt);
+      },
+      write,
+      [&](long k, const LoopResult& r) {
         fmt::print("fem: step {:>8}/{} t = {:.5e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/element-step\n", k,
-                   n_steps, k * dt, rec.last_total_energy(), rec.last_kinetic_energy(),
-                   1e9 * t_steps / (static_cast<double>(nc) * k));
-    }
-  } catch (const InstabilityError& e) {
-    status = "unstable";
-    message = e.what();
-  }
+                   sched.n_steps, k * dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(nc));
+      });
   rec.flush();
   // Set-up includes the constructor's deal.II mesh and geometry factors.
   const double wall = construction_s_ + std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();
   j["solver"] = "fem";
-  j["status"] = status;
-  if (!message.empty()) j["error"] = message;
+  add_loop_fields(j, loop, sched, wall, construction_s_ + std::chrono::duration<double>(t_setup - t_start).count());
   j["n_elements"] = nc;
   j["element"] = fmt::format("Q1 FESystem(FE_Q(1), {}), {}-point Gauss", dim, nq);
   j["volumetric"] = vol_name;
-  j["wall_s"] = wall;
-  j["setup_s"] = construction_s_ + std::chrono::duration<double>(t_setup - t_start).count();
-  j["step_s"] = t_steps;
-  j["output_s"] = t_output;
-  j["ns_per_element_step"] = 1e9 * t_steps / (static_cast<double>(nc) * std::max(1L, done));
-  j["ns_per_node_step"] = 1e9 * t_steps / (static_cast<double>(n) * std::max(1L, done));
+  j["ns_per_element_step"] = loop.ns_per(nc);
+  j["ns_per_node_step"] = loop.ns_per(n);
   // CPU time of all threads per element-step: ns_per_element_step x threads on an idle machine,
   // the meaningful number on a shared one.
-  j["cpu_ns_per_element_step"] = 1e9 * cpu_steps / (static_cast<double>(nc) * std::max(1L, done));
-  j["threads"] = omp_get_max_threads();
-  j["dt_s"] = dt;
+  j["cpu_ns_per_element_step"] = loop.cpu_ns_per(nc);
   j["passes"] = passes_;
   if (wall_) j["wall_projections"] = wall_projections_;
   j["plastic_dissipation_J"] = plastic_dissipation_;
@@ -609,10 +571,10 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
     fmt::print("fem: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/element-step "
                "({:.1f} CPU ns/element-step over {} threads), energy error {:.3e}, momentum drift {:.3e}, angular "
                "momentum drift {:.3e}\n",
-               status, wall, j["setup_s"].get<double>(), t_steps, t_output, j["ns_per_element_step"].get<double>(),
+               loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(nc),
                j["cpu_ns_per_element_step"].get<double>(), omp_get_max_threads(), rec.energy_error(),
                rec.momentum_drift(), rec.angular_momentum_drift());
-  if (status != "completed") throw InstabilityError(message);
+  if (loop.status != "completed") throw InstabilityError(loop.message);
   return j;
 }
 

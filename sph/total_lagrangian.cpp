@@ -8,6 +8,7 @@
 #include <omp.h>
 
 #include "cases/initial_conditions.h"
+#include "cases/run_loop.h"
 #include "io/atomic_file.h"
 #include "io/solid_recorder.h"
 #include "io/run_info.h"
@@ -15,9 +16,6 @@
 namespace sphfem::sph {
 
 using materials::Mat3;
-
-/// Relative departure of the total energy that stops a run as unstable (issue 7, runaway detection).
-constexpr double kEnergyBlowUp = 0.5;
 
 template <int dim, class Law>
 TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const NodeSet<dim>& nodes, Law law)
@@ -207,24 +205,21 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   const std::size_t n = x.size();
   io::make_directories(opt.out_dir);
   io::SolidRecorder<dim> rec(opt.out_dir, "sph", scene_, nodes_, mass);
-
-  const long per_output = std::max(1L, static_cast<long>(std::ceil(scene_.output.interval / dt_ - 1e-9)));
-  const double dt = scene_.output.interval / per_output;  // outputs land on whole steps
-  long n_steps = static_cast<long>(std::ceil(scene_.time.end / dt - 1e-9));
-  if (opt.max_steps >= 0) n_steps = std::min(n_steps, opt.max_steps);
+  const auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
+  const double dt = sched.dt;
 
   if (!opt.quiet) {
     fmt::print("sph: {} particles, {:.1f} neighbours per particle (h = {:.4g} m, {} kernel, {}), dt = {:.4e} s "
                "(effective Courant dt c / l_min = {:.4g}, c = {:.4g} m/s), {} steps, {} threads\n",
                n, grad_.rows.mean_row_size(), kernel_.h(), scene_.sph.kernel, scene_.sph.correction, dt,
-               dt * wave_speed_ / nodes_.min_edge_length, wave_speed_, n_steps, omp_get_max_threads());
+               dt * wave_speed_ / nodes_.min_edge_length, wave_speed_, sched.n_steps, omp_get_max_threads());
     fmt::print("sph: passes: {}\n", fmt::join(passes_, " -> "));
   }
 
   deformation_and_stress(false);
   check_state(0, 0.0);
   accelerations();
-  auto state = [&](long step) {
+  auto write = [&](long step) {
     io::SolidState<dim> s;
     s.time = step * dt;
     s.step = step;
@@ -232,10 +227,6 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
     s.v = &v;
     s.strain_energy = strain_energy_;
     s.plastic_dissipation = plastic_dissipation_;
-    return s;
-  };
-  auto write = [&](long step) {
-    auto s = state(step);
     const auto F3 = deformation_gradient3();
     const auto sigma = cauchy_stress();
     std::vector<double> eps;
@@ -251,48 +242,24 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   const auto t_setup = clock::now();
   write(0);
 
-  double t_output = 0.0, t_steps = 0.0;
-  std::string status = "completed", message;
-  long done = 0;
-  try {
-    for (long n_step = 1; n_step <= n_steps; ++n_step) {
-      const auto t0 = clock::now();
-      step(dt);
-      check_state(n_step, n_step * dt);
-      t_steps += std::chrono::duration<double>(clock::now() - t0).count();
-      done = n_step;
-      if ((n_step % per_output == 0) || n_step == n_steps) {
-        const auto t1 = clock::now();
-        write(n_step);
-        t_output += std::chrono::duration<double>(clock::now() - t1).count();
-        if (rec.energy_error() > kEnergyBlowUp)
-          throw InstabilityError(fmt::format("unstable at step {} (t = {:.6e} s): total energy {:.6e} J departs "
-                                             "from the initial {:.6e} J by {:.0f} % (bound {:.0f} %)",
-                                             n_step, n_step * dt, rec.last_total_energy(), rec.initial_energy(),
-                                             100 * rec.energy_error(), 100 * kEnergyBlowUp));
-      }
-      if (!opt.quiet && (n_step % scene_.output.progress_every == 0 || n_step == n_steps))
-        fmt::print("sph: step {:>8}/{} t = {:.5e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/particle-step\n", n_step,
-                   n_steps, n_step * dt, rec.last_total_energy(), rec.last_kinetic_energy(),
-                   1e9 * t_steps / (static_cast<double>(n) * n_step));
-    }
-  } catch (const InstabilityError& e) {
-    status = "unstable";
-    message = e.what();
-  }
+  const LoopResult loop = run_step_loop(
+      sched, rec, opt, scene_.output.progress_every,
+      [&](long k) {
+        step(dt);
+        check_state(k, k * dt);
+      },
+      write,
+      [&](long k, const LoopResult& r) {
+        fmt::print("sph: step {:>8}/{} t = {:.5e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/particle-step\n", k,
+                   sched.n_steps, k * dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(n));
+      });
   rec.flush();
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();
   j["solver"] = "sph";
-  j["status"] = status;
-  if (!message.empty()) j["error"] = message;
-  j["wall_s"] = wall;
-  j["setup_s"] = std::chrono::duration<double>(t_setup - t_start).count();
-  j["step_s"] = t_steps;
-  j["output_s"] = t_output;
-  j["ns_per_node_step"] = 1e9 * t_steps / (static_cast<double>(n) * std::max(1L, done));
-  j["threads"] = omp_get_max_threads();
-  j["dt_s"] = dt;
+  add_loop_fields(j, loop, sched, wall, std::chrono::duration<double>(t_setup - t_start).count());
+  j["ns_per_node_step"] = loop.ns_per(n);
+  j["cpu_ns_per_node_step"] = loop.cpu_ns_per(n);
   j["neighbours_mean"] = grad_.rows.mean_row_size();
   j["smoothing_length_m"] = kernel_.h();
   j["kernel"] = scene_.sph.kernel;
@@ -305,9 +272,9 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   if (!opt.quiet)
     fmt::print("sph: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/particle-step, "
                "energy error {:.3e}, momentum drift {:.3e}, angular momentum drift {:.3e}\n",
-               status, wall, j["setup_s"].get<double>(), t_steps, t_output, j["ns_per_node_step"].get<double>(),
+               loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
                rec.energy_error(), rec.momentum_drift(), rec.angular_momentum_drift());
-  if (status != "completed") throw InstabilityError(message);
+  if (loop.status != "completed") throw InstabilityError(loop.message);
   return j;
 }
 
