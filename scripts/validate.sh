@@ -85,23 +85,26 @@ converge_case() {  # converge_case NAME LEVELS COARSEST_SPACING [--set ...]: sph
 run_case oscillating_cylinder sph
 run_case taylor_bar sph
 # The FE reference exists only in builds that found deal.II.
-if grep -qE '^deal\.II_DIR:PATH=/' build/CMakeCache.txt 2>/dev/null; then run_case taylor_bar fem; fi
+run_case taylor_bar fem
 run_case oscillating_cylinder fem
 # Fluids (issue 6): the 2-D dam break against Martin & Moyce and the 3-D dam break past a cylinder
 # at its default resolution (a few minutes on 2 cores; figures from reports/fluids.py).
 if grep -q '^SPHFEM_WITH_FLUIDS:BOOL=ON' "$BUILD/CMakeCache.txt" 2>/dev/null; then
   run_case dam_break_2d sph
   run_case dam_break_cylinder sph
+  # The analytic checks of the fluid report section (under a minute together on 1 core).
+  run_case hydrostatic_column sph
+  run_case poiseuille sph
+  run_case taylor_green sph
 else
   echo "validate: fluid cases not run: this build has SPHFEM_WITH_FLUIDS=OFF"
 fi
 compare_case oscillating_cylinder
 compare_case taylor_bar
-# Convergence: h = 0.16, 0.08, 0.04 m (357, 2394, 17138 nodes) over the first 0.5 s (centreline
-# times T/3, 2T/3, T), to keep make validate short; errors against the finest FE run, observed
-# orders, Richardson values, run time per level. The whole 1.5 s study is the heavy test
-# (make test-heavy: tests/heavy/test_converge_oscillating_cylinder.cpp).
-converge_case oscillating_cylinder 3 0.16 --set time.end=0.5
+# Convergence: h = 0.16, 0.08, 0.04 m (357, 2394, 17138 nodes) over the whole 1.5 s (centreline
+# times 0.5, 1.0, 1.5 s); errors against the finest FE run, observed orders, Richardson values, run
+# time per level (about 4 CPU-minutes in all, most of it the finest FE level).
+converge_case oscillating_cylinder 3 0.16
 
 # Stability stress tests (issue 7): Courant limits, long run, tension, jitter, hourglass (reused unless --force).
 BUILD=$BUILD bash scripts/stability.sh $([ "$FORCE" = 1 ] && echo --force) || echo "validate: stability studies failed (see above)"
