@@ -1,10 +1,16 @@
 # Google Benchmark micro-benchmarks: `make bench` or build/bin/sphfem_bench.
+# bench_fem*.cpp need deal.II (the FE reference), bench_fluid*.cpp the fluid solver.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 set(fem_bench ${bench_sources})
+set(fluid_bench ${bench_sources})
 list(FILTER fem_bench INCLUDE REGEX "/bench_fem[^/]*\\.cpp$")
-list(FILTER bench_sources EXCLUDE REGEX "/bench_fem[^/]*\\.cpp$")
+list(FILTER fluid_bench INCLUDE REGEX "/bench_fluid[^/]*\\.cpp$")
+list(FILTER bench_sources EXCLUDE REGEX "/bench_(fem|fluid)[^/]*\\.cpp$")
 if(SPHFEM_HAVE_DEALII)
   list(APPEND bench_sources ${fem_bench})
+endif()
+if(SPHFEM_WITH_FLUIDS)
+  list(APPEND bench_sources ${fluid_bench})
 endif()
 add_executable(sphfem_bench ${bench_sources})
 target_include_directories(sphfem_bench PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests)

@@ -213,12 +213,16 @@ def convergence_section(page, conv_dir, all_checks):
     if errs and errs["_rows"]:
         keys = [("centreline.max_rel", "max centreline distance / L (-)"),
                 ("tip_history.max_rel", "max tip-history distance / max |u_ref| (-)"),
-                ("field.displacement.l2_rel", "displacement L2 error, relative (-)")]
+                ("field.displacement.l2_rel", "displacement L2 error, relative (-)"),
+                ("taylor.final_length_rel_diff", "final length error, relative (-)"),
+                ("taylor.impact_radius_rel_diff", "impact radius error, relative (-)")]
         keys = [k for k in keys if k[0] in errs["metric"]]
         if keys:
             png = figures.convergence(conv, errs, keys, os.path.join(page.fig_dir, f"conv_{name}.png"), title)
             page.figure(png, "Errors against spacing (log-log) with least-squares slopes over the finest three levels.")
-            png = figures.runtime_vs_error(conv, errs, keys[0][0], keys[0][1],
+            # The case's headline metric: the Taylor bar's final length, else the centreline.
+            rt = next((k for k in keys if k[0].startswith("taylor.")), keys[0])
+            png = figures.runtime_vs_error(conv, errs, rt[0], rt[1],
                                            os.path.join(page.fig_dir, f"conv_{name}_runtime.png"), title)
             page.figure(png, "Run time against error, both solvers, same machine (see the table above). The errors "
                              "are against the reference run, so the solver that provides the reference (FE) has no "

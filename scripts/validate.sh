@@ -105,6 +105,10 @@ compare_case taylor_bar
 # times 0.5, 1.0, 1.5 s); errors against the finest FE run, observed orders, Richardson values, run
 # time per level (about 4 CPU-minutes in all, most of it the finest FE level).
 converge_case oscillating_cylinder 3 0.16
+# Taylor bar: R/2.5 and R/5 (1066, 6292 nodes; about 2 CPU-minutes), errors against the R/5 FE run,
+# for the run-time-against-error plot. The three-level study with R/10 (about 50 CPU-minutes) is
+# the heavy test tests/heavy/test_taylor_convergence.cpp.
+converge_case taylor_bar 2 0.00128
 
 # Stability stress tests (issue 7): Courant limits, long run, tension, jitter, hourglass (reused unless --force).
 BUILD=$BUILD bash scripts/stability.sh $([ "$FORCE" = 1 ] && echo --force) || echo "validate: stability studies failed (see above)"
