@@ -19,10 +19,25 @@ ReferenceGradients<dim> compute_reference_gradients(const std::vector<Eigen::Mat
   rg.rows = find_neighbours<dim>(X, kernel.support());
   const auto& rows = rg.rows;
   const std::size_t n = X.size();
-  rg.plain_gradient.assign(dim * rows.index.size(), 0.0);
+  rg.kernel_gradient.assign(dim * rows.index.size(), GradientScalar(0));
+  rg.volume = V;
   rg.correction.assign(n, Mat::Identity());
   rg.self_sum.assign(n, Vec::Zero());
 
+  // Pass 1: w_ab = grad W(X_a - X_b), rounded to the storage precision (exactly antisymmetric:
+  // the same |X_a - X_b|, the negated difference, and rounding commutes with negation).
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::int64_t k = rows.offset[a]; k < rows.offset[a + 1]; ++k) {
+      const std::int32_t b = rows.index[k];
+      if (b == static_cast<std::int32_t>(a)) continue;
+      const Vec dX = X[a] - X[b];
+      Eigen::Map<Eigen::Matrix<GradientScalar, dim, 1>>(&rg.kernel_gradient[dim * k]) =
+          (kernel.gradient_factor(dX.norm()) * dX).template cast<GradientScalar>();
+    }
+  // Pass 2: M_a and s_a from exactly the values the step will read. (A separate loop on purpose: in
+  // one loop GCC 12's SLP vectoriser reused the unrounded doubles for M_a and s_a, leaving L_a
+  // inconsistent with the stored gradients by 1e-8.)
   std::int64_t bad = -1;
 #pragma omp parallel for schedule(static) reduction(max : bad)
   for (std::size_t a = 0; a < n; ++a) {
@@ -32,8 +47,7 @@ ReferenceGradients<dim> compute_reference_gradients(const std::vector<Eigen::Mat
       const std::int32_t b = rows.index[k];
       if (b == static_cast<std::int32_t>(a)) continue;
       const Vec dX = X[a] - X[b];
-      const Vec gw = V[b] * kernel.gradient_factor(dX.norm()) * dX;  // V_b grad W_b(X_a)
-      Eigen::Map<Vec>(&rg.plain_gradient[dim * k]) = gw;
+      const Vec gw = rg.plain_gradient(k);  // V_b grad W_b(X_a)
       M -= dX * gw.transpose();      // (X_b - X_a) (x) V_b grad W_b(X_a)
       s += gw;
     }

@@ -29,29 +29,48 @@
 
 namespace sphfem::sph {
 
+/// Storage precision of the per-pair reference kernel gradients (ReferenceGradients::kernel_gradient).
+using GradientScalar = float;
+
 template <int dim>
 struct ReferenceGradients {
   using Vec = Eigen::Matrix<double, dim, 1>;
   using Mat = Eigen::Matrix<double, dim, dim>;
 
   NeighbourRows rows;                ///< fixed reference neighbour lists (self included, sorted)
-  std::vector<double> plain_gradient; ///< dim per pair (a, b): ghat_ab = V_b grad W_b(X_a); 0 for b = a
-  std::vector<Mat> correction;       ///< L_a
-  std::vector<Vec> self_sum;         ///< s_a = sum_{b != a} w_ab (X_a - X_b)
+  /// dim per pair (a, b): w_ab = grad W(X_a - X_b) (0 for b = a) in single precision
+  /// (GradientScalar); the plain SPH gradient is ghat_ab = V_b w_ab. w is stored without the
+  /// volume so that w_ba = -w_ab holds exactly after rounding (the force pass relies on it for
+  /// momentum conservation, Eq. 17), and L_a, s_a are computed from the stored values, so linear
+  /// completeness sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4) holds to double rounding too.
+  /// The rounding perturbs the discretisation itself by 6e-8 relative, far below its truncation
+  /// error, and cuts the bytes the two neighbour passes stream per pair from 28 to 16 (with the
+  /// index): 30 % off the step at 27k particles (bench BM_TL_Step, issue 7).
+  std::vector<GradientScalar> kernel_gradient;
+  std::vector<double> volume;        ///< V_b, the reference volumes the gradients were built with
+  std::vector<Mat> correction;       ///< L_a = M_a^{-T} (Eq. 4; identity when uncorrected)
+  std::vector<Vec> self_sum;         ///< s_a = sum_{b != a} ghat_ab (the self term is -s_a)
 
   /// g_b(X_a) for the k-th entry of row a, materialised (tests, diagnostics).
   Vec gradient(std::size_t a, std::int64_t k, const std::vector<Vec>& X) const
   {
     const std::int32_t b = rows.index[k];
-    const Vec ghat = (b == static_cast<std::int32_t>(a)) ? Vec(-self_sum[a])
-                                                         : Vec(Eigen::Map<const Vec>(&plain_gradient[dim * k]));
+    const Vec ghat = (b == static_cast<std::int32_t>(a)) ? Vec(-self_sum[a]) : plain_gradient(k);
     return correction[a] * ghat;
+  }
+
+  /// ghat_ab = V_b w_ab of entry k (b = rows.index[k]), in double, as the step computes it.
+  Vec plain_gradient(std::int64_t k) const
+  {
+    return volume[rows.index[k]] *
+           Eigen::Map<const Eigen::Matrix<GradientScalar, dim, 1>>(&kernel_gradient[dim * k]).template cast<double>();
   }
 
   std::size_t bytes() const
   {
     return rows.offset.size() * sizeof(std::int64_t) + rows.index.size() * sizeof(std::int32_t) +
-           plain_gradient.size() * sizeof(double) + correction.size() * sizeof(Mat) +
+           kernel_gradient.size() * sizeof(GradientScalar) + volume.size() * sizeof(double) +
+           correction.size() * sizeof(Mat) +
            self_sum.size() * sizeof(Vec);
   }
 };

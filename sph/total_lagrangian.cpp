@@ -17,6 +17,9 @@ namespace sphfem::sph {
 
 using materials::Mat3;
 
+template <int dim>
+using GVec = Eigen::Matrix<GradientScalar, dim, 1>;
+
 template <int dim, class Law>
 TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const NodeSet<dim>& nodes, Law law)
     : scene_(scene),
@@ -70,7 +73,8 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
 {
   const std::size_t n = x.size();
   const auto& rows = grad_.rows;
-  const double* ghat = grad_.plain_gradient.data();
+  const GradientScalar* w = grad_.kernel_gradient.data();
+  const double* V = nodes_.volume.data();
   const std::int64_t* offset = rows.offset.data();
   const std::int32_t* index = rows.index.data();
   const Point* xc = x.data();
@@ -78,12 +82,15 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
   std::int64_t bad = -1;
 #pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad)
   for (std::size_t a = 0; a < n; ++a) {
-    // Eq. (16): F_a = [sum_b (x_b - x_a) (x) ghat_ab] L_a^T; the self term vanishes.
+    // Eq. (16): F_a = [sum_b (x_b - x_a) (x) ghat_ab] L_a^T with ghat_ab = V_b w_ab, in the
+    // arithmetic of ReferenceGradients::plain_gradient (so affine motions give F exactly); the self
+    // term vanishes.
     Mat A = Mat::Zero();
     const Point xa = xc[a];
     for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
-      const Point dx = xc[index[k]] - xa;
-      A.noalias() += dx * Eigen::Map<const Point>(ghat + dim * k).transpose();
+      const std::int32_t b = index[k];
+      const Point ghat = V[b] * Eigen::Map<const GVec<dim>>(w + dim * k).template cast<double>();
+      A.noalias() += (xc[b] - xa) * ghat.transpose();
     }
     const Mat Fa = A * grad_.correction[a].transpose();
     F[a] = Fa;
@@ -96,8 +103,8 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
       r = law_.evaluate(F3, h, h);
     }
     P[a] = materials::restrict_plane_strain<dim>(r.P);  // Eq. (18)
-    Q[a] = P[a] * grad_.correction[a];
-    const double Va = nodes_.volume[a];
+    const double Va = V[a];
+    Q[a] = Va * P[a] * grad_.correction[a];
     energy += Va * r.energy_density;
     dissipation += Va * r.dissipation_density;
     if (!(F3.determinant() > 0.0) || !std::isfinite(r.energy_density)) bad = std::max<std::int64_t>(bad, a);
@@ -117,18 +124,20 @@ void TotalLagrangianSolid<dim, Law>::accelerations()
 {
   const std::size_t n = x.size();
   const auto& rows = grad_.rows;
-  const double* ghat = grad_.plain_gradient.data();
+  const GradientScalar* w = grad_.kernel_gradient.data();
   const std::int64_t* offset = rows.offset.data();
   const std::int32_t* index = rows.index.data();
   const Mat* Qc = Q.data();
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) {
-    // Eq. (17): T_a = -V_a [Q_a s_a + sum_b Q_b ghat_ab], gathered over row a.
-    Point T = Point::Zero();
+    // Eq. (17): T_a = -V_a [P_a L_a s_a + sum_b P_b L_b ghat_ab] with ghat_ab = V_b w_ab, i.e.
+    // -T_a = Q_a s_a + V_a sum_b Q_b w_ab with Q_b = V_b P_b L_b, gathered over row a. (Momentum:
+    // the pair terms V_a V_b Q_b w_ab and V_b V_a Q_a w_ba cancel since w_ba = -w_ab exactly.)
+    Point S = Point::Zero();
     for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k)
-      T.noalias() += Qc[index[k]] * Eigen::Map<const Point>(ghat + dim * k);
-    T += Qc[a] * grad_.self_sum[a];
-    acc[a] = (nodes_.volume[a] / mass[a]) * T;  // a = -T_a / m_a with T_a = -V_a [...]
+      S.noalias() += Qc[index[k]] * Eigen::Map<const GVec<dim>>(w + dim * k).template cast<double>();
+    const Point minus_T = Qc[a] * grad_.self_sum[a] + nodes_.volume[a] * S;
+    acc[a] = minus_T / mass[a];  // a = -T_a / m_a
   }
   if (hourglass_) hourglass_->add_accelerations(nodes_.X, grad_.rows, x, F, mass, acc);  // sph/hourglass.h
   if (gravity_) {

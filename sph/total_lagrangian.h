@@ -58,7 +58,7 @@ class TotalLagrangianSolid {
   // State, structure of arrays in node order.
   std::vector<Point> x, v, acc;
   std::vector<Mat> F, P;
-  std::vector<Mat> Q;  ///< P_a L_a, the corrected stress of Eq. (17)
+  std::vector<Mat> Q;  ///< V_a P_a L_a, the corrected stress of Eq. (17) times the volume
   std::vector<double> mass;
   const ReferenceGradients<dim>& gradients() const { return grad_; }
   const NodeSet<dim>& nodes() const { return nodes_; }
