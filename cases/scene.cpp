@@ -263,6 +263,9 @@ Scene load_scene(CaseReader& r)
 
   // Time
   read_time_keys(r, s);
+  s.time.adaptive = r.boolean_or("time.adaptive", false,
+                                 "re-evaluate Eq. (13) every output interval with the current smallest principal "
+                                 "stretch (large compression: impacts)");
   s.time.step = r.real_or("time.step", 0.0, "s",
                           "fixed step overriding Eq. (13), for stability studies; rounded down to divide output.interval "
                           "(0: the time.courant rule)",

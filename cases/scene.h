@@ -52,6 +52,10 @@ struct Scene {
     /// solids only). stable_time_step() returns it, with a warning when it exceeds l / c; the
     /// solvers then round it down so that output.interval is a whole number of steps.
     double step = 0.0;
+    /// Re-evaluate Eq. (13) from the current configuration at the start of every output interval:
+    /// l becomes l_min times the smallest principal stretch over the particles / Gauss points
+    /// (never above the reference value). For impacts, whose cells shrink many-fold (Taylor bar).
+    bool adaptive = false;
   } time;
 
   struct Output {

@@ -123,6 +123,8 @@ class ExplicitSolid {
   const NodeSet<dim>& nodes() const { return nodes_; }
   const std::vector<std::string>& passes() const { return passes_; }
   double time_step() const { return dt_; }
+  /// The reference step scaled by the smallest principal stretch over the Gauss points (time.adaptive).
+  double current_stable_dt() const;
   double wave_speed() const { return wave_speed_; }
   double strain_energy() const { return strain_energy_; }
   /// Node projections onto the wall so far.

@@ -460,6 +460,17 @@ std::vector<double> ExplicitSolid<dim, Law>::project_to_nodes(const std::vector<
 }
 
 template <int dim, class Law>
+double ExplicitSolid<dim, Law>::current_stable_dt() const
+{
+  // Eq. (13) with l = l_min min_q lambda_min(F_q) over the Gauss points (the element's smallest
+  // dimension shrinks with the smallest principal stretch); never above the reference step.
+  const QuadratureFields qf = quadrature_fields();
+  double stretch = 1.0;
+  for (const auto& F3 : qf.deformation_gradient) stretch = std::min(stretch, smallest_stretch(F3));
+  return dt_ * stretch;
+}
+
+template <int dim, class Law>
 void ExplicitSolid<dim, Law>::check_state(long step, double time) const
 {
   if (bad_element_ < 0) return;
@@ -493,14 +504,13 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   io::SolidRecorder<dim> rec(opt.out_dir, "fem", scene_, nodes_, mass);
 
   // The SPH side's schedule (cases/run_loop.h): outputs land on whole steps.
-  const auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
-  const double dt = sched.dt;
+  auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
   const char* vol_name = volumetric_ == Volumetric::mean_dilatation ? "mean_dilatation" : "full";
 
   if (!opt.quiet) {
     fmt::print("fem: {} nodes, {} Q1 elements ({} Gauss points, {}), deal.II {}, dt = {:.4e} s (Courant {}, c = "
                "{:.4g} m/s), {} steps, {} threads\n",
-               n, nc, nq, vol_name, dealii_version(), dt, scene_.time.courant, wave_speed_, sched.n_steps,
+               n, nc, nq, vol_name, dealii_version(), sched.dt, scene_.time.courant, wave_speed_, sched.n_steps,
                omp_get_max_threads());
     fmt::print("fem: passes: {}\n", fmt::join(passes_, " -> "));
   }
@@ -508,9 +518,9 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   internal_forces(false);
   check_state(0, 0.0);
   accelerations();
-  auto write = [&](long step) {
+  auto write = [&](long step, double t) {
     io::SolidState<dim> s;
-    s.time = step * dt;
+    s.time = t;
     s.step = step;
     s.x = &x;
     s.v = &v;
@@ -532,25 +542,26 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
     rec.record(s, true);
   };
   const auto t_setup = clock::now();
-  write(0);
+  write(0, 0.0);
 
   const LoopResult loop = run_step_loop(
-      sched, rec, opt, scene_.output.progress_every,
-      [&](long k) {
+      sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
+      [&](long k, double t, double dt) {
         step(dt);
-        check_state(k, k * dt);
+        check_state(k, t);
       },
       write,
-      [&](long k, const LoopResult& r) {
-        fmt::print("fem: step {:>8}/{} t = {:.5e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/element-step\n", k,
-                   sched.n_steps, k * dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(nc));
-      });
+      [&](long k, double t, const LoopResult& r) {
+        fmt::print("fem: step {:>8}/{} t = {:.5e} s  dt = {:.3e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/element-step\n",
+                   k, sched.n_steps, t, sched.dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(nc));
+      },
+      [&] { return current_stable_dt(); });
   rec.flush();
   // Set-up includes the constructor's deal.II mesh and geometry factors.
   const double wall = construction_s_ + std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();
   j["solver"] = "fem";
-  add_loop_fields(j, loop, sched, wall, construction_s_ + std::chrono::duration<double>(t_setup - t_start).count());
+  add_loop_fields(j, loop, wall, construction_s_ + std::chrono::duration<double>(t_setup - t_start).count());
   j["n_elements"] = nc;
   j["element"] = fmt::format("Q1 FESystem(FE_Q(1), {}), {}-point Gauss", dim, nq);
   j["volumetric"] = vol_name;

@@ -168,6 +168,17 @@ void TotalLagrangianSolid<dim, Law>::step(double dt)
 }
 
 template <int dim, class Law>
+double TotalLagrangianSolid<dim, Law>::current_stable_dt() const
+{
+  // Eq. (13) with l = l_min min_a lambda_min(F_a): the particle spacing shrinks with the smallest
+  // principal stretch; never above the reference step.
+  double stretch = 1.0;
+#pragma omp parallel for schedule(static) reduction(min : stretch)
+  for (std::size_t a = 0; a < F.size(); ++a) stretch = std::min(stretch, smallest_stretch(F[a]));
+  return dt_ * stretch;
+}
+
+template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::check_state(long step, double time) const
 {
   if (bad_particle_ < 0) return;
@@ -214,23 +225,22 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   const std::size_t n = x.size();
   io::make_directories(opt.out_dir);
   io::SolidRecorder<dim> rec(opt.out_dir, "sph", scene_, nodes_, mass);
-  const auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
-  const double dt = sched.dt;
+  auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
 
   if (!opt.quiet) {
     fmt::print("sph: {} particles, {:.1f} neighbours per particle (h = {:.4g} m, {} kernel, {}), dt = {:.4e} s "
                "(effective Courant dt c / l_min = {:.4g}, c = {:.4g} m/s), {} steps, {} threads\n",
-               n, grad_.rows.mean_row_size(), kernel_.h(), scene_.sph.kernel, scene_.sph.correction, dt,
-               dt * wave_speed_ / nodes_.min_edge_length, wave_speed_, sched.n_steps, omp_get_max_threads());
+               n, grad_.rows.mean_row_size(), kernel_.h(), scene_.sph.kernel, scene_.sph.correction, sched.dt,
+               sched.dt * wave_speed_ / nodes_.min_edge_length, wave_speed_, sched.n_steps, omp_get_max_threads());
     fmt::print("sph: passes: {}\n", fmt::join(passes_, " -> "));
   }
 
   deformation_and_stress(false);
   check_state(0, 0.0);
   accelerations();
-  auto write = [&](long step) {
+  auto write = [&](long step, double t) {
     io::SolidState<dim> s;
-    s.time = step * dt;
+    s.time = t;
     s.step = step;
     s.x = &x;
     s.v = &v;
@@ -249,24 +259,25 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
     rec.record(s, true);
   };
   const auto t_setup = clock::now();
-  write(0);
+  write(0, 0.0);
 
   const LoopResult loop = run_step_loop(
-      sched, rec, opt, scene_.output.progress_every,
-      [&](long k) {
+      sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
+      [&](long k, double t, double dt) {
         step(dt);
-        check_state(k, k * dt);
+        check_state(k, t);
       },
       write,
-      [&](long k, const LoopResult& r) {
-        fmt::print("sph: step {:>8}/{} t = {:.5e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/particle-step\n", k,
-                   sched.n_steps, k * dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(n));
-      });
+      [&](long k, double t, const LoopResult& r) {
+        fmt::print("sph: step {:>8}/{} t = {:.5e} s  dt = {:.3e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/particle-step\n",
+                   k, sched.n_steps, t, sched.dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(n));
+      },
+      [&] { return current_stable_dt(); });
   rec.flush();
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();
   j["solver"] = "sph";
-  add_loop_fields(j, loop, sched, wall, std::chrono::duration<double>(t_setup - t_start).count());
+  add_loop_fields(j, loop, wall, std::chrono::duration<double>(t_setup - t_start).count());
   j["ns_per_node_step"] = loop.ns_per(n);
   j["cpu_ns_per_node_step"] = loop.cpu_ns_per(n);
   j["neighbours_mean"] = grad_.rows.mean_row_size();

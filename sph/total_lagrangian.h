@@ -53,6 +53,8 @@ class TotalLagrangianSolid {
 
   const std::vector<std::string>& passes() const { return passes_; }
   double time_step() const { return dt_; }
+  /// The reference step scaled by the smallest principal stretch of the current F (time.adaptive).
+  double current_stable_dt() const;
   double wave_speed() const { return wave_speed_; }
 
   // State, structure of arrays in node order.

@@ -102,12 +102,16 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
   // (gamma - 1)/2 * (rho/rho0 - 1), i.e. ~3 % at the 1 % density variation of M = 0.1.
   // Wall contact: a repulsive pair potential between fluid and boundary particles, m_a D phi(r0/r),
   // phi(s) = s^12/12 - s^4/4 + 1/6 for r < r0 (the force of Monaghan 1994's boundary, written as a
-  // potential so that the energy stays conserved). r0 = 0.75 spacing is below the resting
-  // fluid-to-boundary distance (one spacing), so it acts only on a particle that reaches the wall
-  // surface, where the gap between two boundary particles is 0.71 spacing; D = |v|_max^2 of Eq. (35)
-  // (0.01 c0^2 when the sound speed is given), so that a particle at 2 |v|_max stops at r > 0.5 r0 and
-  // the contact time r0 / |v|_max stays far above dt.
-  contact_range_ = 0.75 * spacing_;
+  // potential so that the energy stays conserved). r0 stays below the resting fluid-to-boundary
+  // distance (one spacing, 0.967 spacing at the 10 % compression of an impact in 3-D), so it acts only
+  // on a particle that has reached the wall surface. It must close the widest hole of the first
+  // boundary layer, the point equidistant from its nearest boundary particles: 0.5 spacing from 2 of
+  // them in 2-D, 0.71 spacing from 4 in 3-D. r0 = 0.75 spacing (2-D) puts a barrier 2 phi(1.5) = 19 D
+  // there; in 3-D 0.75 gives only 4 phi(1.06) = 0.08 D (a 6 m/s spray particle reached the first
+  // layer in the default dam_break_cylinder run), so 3-D uses r0 = 0.9 spacing: 4 phi(1.27) = 4.1 D,
+  // which stops any particle slower than 2.9 |v|_max. D = |v|_max^2 of Eq. (35) (0.01 c0^2 when the
+  // sound speed is given); the contact time r0 / |v|_max stays far above dt.
+  contact_range_ = (dim == 3 ? 0.9 : 0.75) * spacing_;
   const double v_ref = scene.fluid.mach > 0.0 ? scene.fluid.reference_speed : 0.1 * eos_.sound_speed();
   contact_strength_ = v_ref * v_ref;
   limits_.acoustic = stable_time_step(scene, h0_, eos_.sound_speed());
@@ -137,7 +141,9 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
                           ? "wall_pressure (boundary particles: Adami 2012 extrapolation, own-density floor)"
                           : "wall_pressure (boundary particles: own summation density, Eqs. 20 and 34)");
   if (walls && viscous_) passes_.push_back("wall_velocity (no-slip ghost)");
-  if (walls) passes_.push_back("wall_contact (repulsive pair potential inside 0.75 dx, in the force loop)");
+  if (walls)
+    passes_.push_back(fmt::format("wall_contact (repulsive pair potential inside {} dx, in the force loop)",
+                                  dim == 3 ? 0.9 : 0.75));
   if (viscous_)
     passes_.push_back(fmt::format("velocity_gradient+viscous_stress (Eqs. 32, 31; {})",
                                   corrected_ ? "corrected gradients" : "plain SPH gradients"));
@@ -206,7 +212,6 @@ void FluidSolver<dim>::update_neighbour_list(bool force)
     for (std::size_t a = 0; a < n_fluid_; ++a) h_max = std::max(h_max, h[a]);
   const double support = 2.0 * h_max;
   if (!force && support + 2.0 * std::sqrt(max_disp2_) < list_.radius()) return;
-  const std::size_t n = x.size();
   if (periodic_)
     for (std::size_t a = 0; a < n_fluid_; ++a) shift_[a] += box_.wrap(x[a]);
   if (list_.builds() == 0 || steps_since_reorder_ >= scene_.fluid.reorder_every) reorder();

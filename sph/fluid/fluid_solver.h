@@ -58,8 +58,9 @@
 // defence against leakage acts with both: an isolated particle (spray) has too few neighbours to
 // compress a boundary particle, so a short-range repulsive pair potential between fluid and boundary
 // particles (Monaghan 1994's (12, 4) wall force written as a potential, energy booked in P_int) acts
-// inside r0 = 0.75 dx, below the resting fluid-to-wall distance of one spacing: it is inactive in a
-// resting or ordinarily flowing fluid and closes the gaps between boundary particles at the wall surface.
+// inside r0 = 0.75 dx (2-D) or 0.9 dx (3-D), below the resting fluid-to-wall distance of one spacing:
+// it is inactive in a resting or ordinarily flowing fluid and closes the holes of the first boundary layer
+// (0.5 dx wide in 2-D, 0.71 dx in 3-D, whence the larger r0 in 3-D).
 #pragma once
 
 #include <string>

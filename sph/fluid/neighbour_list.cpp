@@ -11,6 +11,16 @@
 
 namespace sphfem::sph::fluid {
 
+namespace {
+
+/// Cells of edge >= r_list / 2 (stencil of 5 per axis): in 3-D the stencil volume is 15.6 r^3
+/// against 27 r^3 with cells of edge r_list, so 27 % instead of 16 % of the candidates are
+/// neighbours (measured 2x faster builds on the dam_break_cylinder lattice).
+constexpr int kCellsPerRadius = 2;
+constexpr int kStencil = 2 * kCellsPerRadius + 1;
+
+}  // namespace
+
 template <int dim>
 void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const PeriodicBox<dim>& box,
                                std::size_t n_partners)
@@ -23,8 +33,9 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   if (!(r_list > 0.0)) throw std::invalid_argument("NeighbourList: radius must be positive");
 
   // Grid: periodic axes tile [lower, lower + L) exactly; other axes span the particles.
+  const double edge = r_list / kCellsPerRadius;
   Point lo, cell;
-  std::array<std::int64_t, dim> ncell;
+  std::array<std::int64_t, dim> ncell, stride;
   Point xmin = x[0], xmax = x[0];
   for (const auto& p : x) {
     xmin = xmin.cwiseMin(p);
@@ -38,16 +49,20 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
                                              "radius {} m: enlarge the domain or reduce the smoothing length",
                                              box.length[d], d, r_list));
       lo[d] = box.lower[d];
-      ncell[d] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(box.length[d] / r_list)));
+      ncell[d] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor(box.length[d] / edge)));
       cell[d] = box.length[d] / static_cast<double>(ncell[d]);
     } else {
       lo[d] = xmin[d];
-      ncell[d] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor((xmax[d] - xmin[d]) / r_list)) + 1);
-      cell[d] = r_list;
+      ncell[d] = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::floor((xmax[d] - xmin[d]) / edge)) + 1);
+      cell[d] = edge;
     }
+    stride[d] = total;
     total *= ncell[d];
   }
-  if (total > static_cast<std::int64_t>(8 * n + 4096))
+  // As many cells as 8 per particle at edge r_list: beyond, the particles are spread far apart.
+  std::int64_t cell_bound = 8 * static_cast<std::int64_t>(n) + 4096;
+  for (int d = 0; d < dim; ++d) cell_bound *= kCellsPerRadius;
+  if (total > cell_bound)
     throw std::runtime_error(fmt::format("neighbour list: {} cells for {} particles: the particles are spread far "
                                          "apart (a particle escaped?)",
                                          total, n));
@@ -82,6 +97,36 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   for (std::size_t s = 0; s < n; ++s)
     for (int d = 0; d < dim; ++d) xs_[dim * s + d] = x[sorted_[s]][d];
 
+  // A boundary row is kept only next to the fluid: near_[c] says whether a stencil cell of c holds a
+  // partner (cells list their particles by ascending index, partners first); the flag of the cells
+  // holding partners, dilated by the stencil one axis at a time.
+  const bool any_boundary = n_partners < n;
+  if (any_boundary) {
+    near_.assign(total, 0);
+    for (std::int64_t c = 0; c < total; ++c)
+      near_[c] = cell_start_[c] < cell_start_[c + 1] && static_cast<std::size_t>(sorted_[cell_start_[c]]) < n_partners;
+    near_tmp_.resize(total);
+    for (int d = 0; d < dim; ++d) {
+      // Flat index = (o * ncell[d] + k) * stride[d] + in: OR of the rows k - K .. k + K along axis d.
+      const std::int64_t inner = stride[d], len = ncell[d], outer = total / (inner * len);
+      for (std::int64_t o = 0; o < outer; ++o)
+        for (std::int64_t k = 0; k < len; ++k) {
+          std::uint8_t* dst = near_tmp_.data() + (o * len + k) * inner;
+          std::fill(dst, dst + inner, std::uint8_t{0});
+          for (int off = -kCellsPerRadius; off <= kCellsPerRadius; ++off) {
+            std::int64_t kk = k + off;
+            if (box.periodic[d])
+              kk = ((kk % len) + len) % len;
+            else if (kk < 0 || kk >= len)
+              continue;
+            const std::uint8_t* src = near_.data() + (o * len + kk) * inner;
+            for (std::int64_t in = 0; in < inner; ++in) dst[in] |= src[in];
+          }
+        }
+      near_.swap(near_tmp_);
+    }
+  }
+
   const double r2 = r_list * r_list;
   double L[dim], Lh[dim];  // minimum image as a select: Lh = L/2 on periodic axes, inf otherwise
   for (int d = 0; d < dim; ++d) {
@@ -89,19 +134,21 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
     Lh[d] = box.periodic[d] ? 0.5 * box.length[d] : std::numeric_limits<double>::infinity();
   }
   const double* xs = xs_.data();
-  auto visit = [&](std::size_t i, auto&& emit) {
+  // Appends the row of particle i to buf (candidates of the stencil cells within r_list).
+  auto fill_row = [&](std::size_t i, std::vector<std::int32_t>& buf) {
     const auto c = cell_of(x[i]);
+    if (i >= n_partners && !near_[flat(c)]) return;
     double xi[dim];
     for (int d = 0; d < dim; ++d) xi[d] = x[i][d];
-    // Distinct stencil cells per axis (a periodic axis with 1 or 2 cells must not repeat one).
-    std::array<std::array<std::int64_t, 3>, dim> axis;
+    // Distinct stencil cells per axis (a periodic axis with few cells must not repeat one).
+    std::array<std::array<std::int64_t, kStencil>, dim> axis;
     std::array<int, dim> count;
     for (int d = 0; d < dim; ++d) {
       count[d] = 0;
-      for (int o = -1; o <= 1; ++o) {
+      for (int o = -kCellsPerRadius; o <= kCellsPerRadius; ++o) {
         std::int64_t k = c[d] + o;
         if (box.periodic[d])
-          k = (k + ncell[d]) % ncell[d];
+          k = ((k % ncell[d]) + ncell[d]) % ncell[d];
         else if (k < 0 || k >= ncell[d])
           continue;
         bool seen = false;
@@ -111,7 +158,7 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
       std::sort(axis[d].begin(), axis[d].begin() + count[d]);
     }
     // Along x (the fastest flat index) consecutive cells form one contiguous run of candidates.
-    std::array<std::array<std::int64_t, 2>, 3> run;
+    std::array<std::array<std::int64_t, 2>, kStencil> run;
     int n_runs = 0;
     for (int q = 0; q < count[0]; ++q) {
       if (n_runs > 0 && axis[0][q] == run[n_runs - 1][1] + 1)
@@ -119,29 +166,12 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
       else
         run[n_runs++] = {axis[0][q], axis[0][q]};
     }
-    // A boundary row is kept only next to the fluid: skip at once when no stencil cell holds a
-    // partner (cells list their particles by ascending index, partners first).
-    if (i >= n_partners) {
-      bool any = false;
-      std::array<int, dim> mm{};
-      for (;;) {
-        std::array<std::int64_t, dim> k;
-        for (int d = 1; d < dim; ++d) k[d] = axis[d][mm[d]];
-        for (int rr = 0; rr < n_runs && !any; ++rr)
-          for (std::int64_t cx = run[rr][0]; cx <= run[rr][1] && !any; ++cx) {
-            k[0] = cx;
-            const std::int64_t f = flat(k);
-            any = cell_start_[f] < cell_start_[f + 1] && static_cast<std::size_t>(sorted_[cell_start_[f]]) < n_partners;
-          }
-        int d = 1;
-        while (d < dim && ++mm[d] >= count[d]) mm[d] = 0, ++d;
-        if (any || d == dim) break;
-      }
-      if (!any) return;
-    }
+    // The candidate spans [s0, s1) of the sorted particles: one per run and stencil row.
+    constexpr int kMaxSpans = (dim == 3 ? kStencil * kStencil : kStencil) * kStencil;
+    std::array<std::array<std::int64_t, 2>, kMaxSpans> span;
+    int n_spans = 0;
+    std::int64_t candidates = 0;
     std::array<int, dim> m{};
-    constexpr int chunk = 16;
-    double r2s[chunk];
     for (;;) {
       std::array<std::int64_t, dim> k;
       for (int d = 1; d < dim; ++d) k[d] = axis[d][m[d]];
@@ -150,29 +180,47 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
         const std::int64_t s0 = cell_start_[flat(k)];
         k[0] = run[rr][1];
         const std::int64_t s1 = cell_start_[flat(k) + 1];
-        for (std::int64_t s = s0; s < s1; s += chunk) {
-          const int len = static_cast<int>(std::min<std::int64_t>(chunk, s1 - s));
-#pragma omp simd
-          for (int q = 0; q < len; ++q) {
-            double d2 = 0.0;
-            for (int d = 0; d < dim; ++d) {
-              double dd = xs[dim * (s + q) + d] - xi[d];
-              dd = dd > Lh[d] ? dd - L[d] : (dd < -Lh[d] ? dd + L[d] : dd);
-              d2 += dd * dd;
-            }
-            r2s[q] = d2;
-          }
-          for (int q = 0; q < len; ++q)
-            if (r2s[q] < r2) emit(sorted_[s + q]);
+        if (s1 > s0) {
+          span[n_spans++] = {s0, s1};
+          candidates += s1 - s0;
         }
       }
       int d = 1;
       while (d < dim && ++m[d] >= count[d]) m[d] = 0, ++d;
       if (d == dim) break;
     }
+    // Written through a pointer into room for every candidate, then trimmed: no per-span insert.
+    const std::size_t start = buf.size();
+    buf.resize(start + static_cast<std::size_t>(candidates));
+    std::int32_t* out = buf.data() + start;
+    std::int64_t hits = 0;
+    constexpr int chunk = 16;
+    double r2s[chunk];
+    for (int sp = 0; sp < n_spans; ++sp) {
+      const std::int64_t s0 = span[sp][0], s1 = span[sp][1];
+      for (std::int64_t s = s0; s < s1; s += chunk) {
+        const int len = static_cast<int>(std::min<std::int64_t>(chunk, s1 - s));
+#pragma omp simd
+        for (int q = 0; q < len; ++q) {
+          double d2 = 0.0;
+          for (int d = 0; d < dim; ++d) {
+            double dd = xs[dim * (s + q) + d] - xi[d];
+            dd = dd > Lh[d] ? dd - L[d] : (dd < -Lh[d] ? dd + L[d] : dd);
+            d2 += dd * dd;
+          }
+          r2s[q] = d2;
+        }
+        // Branch-free compaction (about 1 candidate in 4 is a neighbour: a branch would mispredict).
+        for (int q = 0; q < len; ++q) {
+          out[hits] = sorted_[s + q];
+          hits += r2s[q] < r2;
+        }
+      }
+    }
+    buf.resize(start + static_cast<std::size_t>(hits));
   };
 
-  // One visit per particle: each thread fills its own buffer for a contiguous range of rows, then
+  // One row per particle: each thread fills its own buffer for a contiguous range of rows, then
   // the buffers are concatenated (rows do not depend on the split, so any thread count gives the
   // same lists).
   const int threads = omp_get_max_threads();
@@ -188,12 +236,13 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
     buf.clear();
     for (std::size_t i = begin; i < end; ++i) {
       const std::size_t start = buf.size();
-      std::int64_t partners = 0;
-      visit(i, [&](std::int32_t j) {
-        buf.push_back(j);
-        partners += static_cast<std::size_t>(j) < n_partners;
-      });
-      if (i >= n_partners && partners == 0) buf.resize(start);  // a boundary particle with no fluid neighbour
+      fill_row(i, buf);
+      if (i >= n_partners) {  // a boundary particle with no fluid neighbour keeps an empty row
+        bool partner = false;
+        for (std::size_t k = start; k < buf.size() && !partner; ++k)
+          partner = static_cast<std::size_t>(buf[k]) < n_partners;
+        if (!partner) buf.resize(start);
+      }
       rows_.offset[i + 1] = static_cast<std::int64_t>(buf.size() - start);
     }
   }
@@ -211,8 +260,8 @@ std::size_t NeighbourList<dim>::bytes() const
   for (const auto& b : buffers_) buffers += b.capacity() * sizeof(std::int32_t);
   return buffers + rows_.offset.capacity() * sizeof(std::int64_t) + rows_.index.capacity() * sizeof(std::int32_t) +
          (cell_start_.capacity() + fill_.capacity() + point_cell_.capacity()) * sizeof(std::int64_t) +
-         xs_.capacity() * sizeof(double) +
-         sorted_.capacity() * sizeof(std::int32_t);
+         xs_.capacity() * sizeof(double) + sorted_.capacity() * sizeof(std::int32_t) + near_.capacity() +
+         near_tmp_.capacity();
 }
 
 namespace {

@@ -1,5 +1,5 @@
 // Verlet neighbour lists for moving particles (issue 6, item 3): a cell list with cells of edge
-// >= r_list = (support + skin) bins the particles, and each row keeps every particle within
+// >= r_list / 2, r_list = support + skin, bins the particles, and each row keeps every particle within
 // r_list. A list stays valid while  support_now + 2 max_a |x_a - x_a(build)| < r_list, so it is
 // rebuilt only when the particles have moved by half the skin (skin 0: rebuilt every step, the
 // plain cell-list search). Rows are compressed (CSR), include the particle itself, and are filled
@@ -92,6 +92,7 @@ class NeighbourList {
   std::vector<std::int64_t> point_cell_;
   std::vector<std::int32_t> sorted_;
   std::vector<double> xs_;                           ///< positions in cell order
+  std::vector<std::uint8_t> near_, near_tmp_;        ///< cell has a partner within its stencil
   std::vector<std::vector<std::int32_t>> buffers_;  ///< one per thread
 };
 

@@ -2,7 +2,7 @@
 //  - Poiseuille L/10 .. L/80 and Taylor-Green L/25 .. L/100: error at the finest level within 2 % of
 //    the analytic solution, error falling under refinement, orders printed (fitted over the two
 //    finest levels);
-//  - hydrostatic column at H/80;
+//  - hydrostatic column H/40 .. H/160;
 //  - 2-D dam break at the default resolution: surge front against Martin & Moyce (RMS printed);
 //  - 3-D dam break past a cylinder at the default resolution: runs within 15 minutes on 2 cores,
 //    no particle leaves the tank or enters the cylinder.
@@ -55,7 +55,7 @@ TEST(FluidHeavy, PoiseuilleConvergence)
   print_table("poiseuille: max |v - v_exact| / v0 at t = 0.5 s", level, e);
   for (std::size_t i = 1; i < e.size(); ++i) EXPECT_LT(e[i], e[i - 1]);
   EXPECT_LT(e.back(), 0.02);                         // issue 6
-  EXPECT_GT(std::log2(e[2] / e[3]), 0.7);            // first order expected (near-wall layers)
+  EXPECT_GT(std::log2(e[2] / e[3]), 0.7);            // first order expected (near-wall layers; measured 1.0)
 }
 
 TEST(FluidHeavy, TaylorGreenConvergence)
@@ -72,17 +72,26 @@ TEST(FluidHeavy, TaylorGreenConvergence)
   EXPECT_GT(std::log2(e[1] / e[2]), 1.5);  // second order measured
 }
 
-TEST(FluidHeavy, HydrostaticFine)
+TEST(FluidHeavy, HydrostaticConvergence)
 {
-  const auto j = run_case("hydrostatic_column", {"discretisation.spacing=0.00625", "output.vtu=false"}, "heavy_hs");
-  const auto& a = j["analysis"];
-  std::printf("hydrostatic H/80: local max %.4f (depth >= H/4), global max %.4f, bottom %.4f\n",
-              a["hydrostatic_error_max_rel"].get<double>(), a["hydrostatic_error_global_max_rel"].get<double>(),
-              (a["profile_p_Pa"][0].get<double>() - a["profile_p_exact_Pa"][0].get<double>()) /
-                  a["profile_p_exact_Pa"][0].get<double>());
-  EXPECT_LT(a["hydrostatic_error_max_rel"].get<double>(), 0.03);
-  EXPECT_LT(a["hydrostatic_error_global_max_rel"].get<double>(), 0.03);
-  EXPECT_EQ(j["max_particles_outside"].get<std::size_t>(), 0u);
+  // H/40 (default), H/80 (also in tests/verification), H/160: both metrics of the hydrostatic case,
+  // the local one (relative to rho0 g (H - y), depth >= H/4) first order from the free surface.
+  const std::vector<std::string> level = {"H/40", "H/80", "H/160"};
+  const std::vector<std::string> spacing = {"0.0125", "0.00625", "0.003125"};
+  std::vector<double> local, global;
+  for (std::size_t i = 0; i < spacing.size(); ++i) {
+    const auto j = run_case("hydrostatic_column", {"discretisation.spacing=" + spacing[i], "output.vtu=false"},
+                            "heavy_hs_" + std::to_string(i));
+    const auto& a = j["analysis"];
+    local.push_back(a["hydrostatic_error_max_rel"].get<double>());
+    global.push_back(a["hydrostatic_error_global_max_rel"].get<double>());
+    EXPECT_EQ(j["max_particles_outside"].get<std::size_t>(), 0u) << level[i];
+  }
+  print_table("hydrostatic: local max |p - rho0 g (H - y)| / (rho0 g (H - y)), depth >= H/4", level, local);
+  print_table("hydrostatic: max |p - rho0 g (H - y)| / (rho0 g H), depth > 2h", level, global);
+  EXPECT_LT(local.back(), 0.03);  // issue 6
+  EXPECT_LT(global.back(), 0.03);
+  EXPECT_LT(local[2], local[0]);  // falling under refinement
 }
 
 TEST(FluidHeavy, DamBreak2DAgainstMartinMoyce)

@@ -1,10 +1,11 @@
 // Fluid verification (issue 6, "Must show"), short runs:
 //  - periodic box with random velocities, no walls, inviscid: linear momentum to 1e-12 relative and
 //    total energy within 1 % over 1000 steps, constant and variable h, 2-D (1024 particles) and 3-D (512);
-//  - hydrostatic column: settled pressure against rho0 g h, no particle leaves the tank;
+//  - hydrostatic column at H/80: settled pressure within 3 % of rho0 g h, no particle leaves the tank;
 //  - Taylor-Green decay rate within 2 % at L/50 and second-order convergence from L/25;
 //  - Poiseuille profile within 2 % at L/40, error falling under refinement from L/20;
-//  - 2-D dam break at a coarse resolution: no particle leaves the tank (walls, impact, run-up).
+//  - 2-D dam break at a coarse resolution: no particle leaves the tank (walls, impact, run-up);
+//  - 3-D dam break past the cylinder at the smoke resolution: no leakage, energy conserved, front at the far wall.
 // The finest resolutions and the orders over three or four levels are in tests/heavy/test_fluid_heavy.cpp.
 #include <gtest/gtest.h>
 
@@ -96,19 +97,21 @@ TEST(FluidPeriodicBox, ConservesMomentumAndEnergy3D)
   check_periodic_box<3>("variable");
 }
 
-TEST(FluidHydrostatic, SettledPressureAndNoLeakage)
+TEST(FluidHydrostatic, SettledPressureWithinThreePercentAndNoLeakage)
 {
-  const auto j = run_case("hydrostatic_column", {"output.vtu=false"}, "verif_hydrostatic");
+  // Issue 6: within 3 % of rho g h. Two metrics (cases/hydrostatic_column/README.md): relative to
+  // rho0 g H over every layer deeper than 2h, and relative to the local rho0 g (H - y) at depth >= H/4.
+  // The local one carries the O(dx) free-surface shift of summation density (measured 5.4 % at the
+  // default H/40), so the 3 % bound is asserted at H/80 (measured 1.4 % for both); H/40 and H/160
+  // with the order are in tests/heavy/test_fluid_heavy.cpp.
+  const auto j = run_case("hydrostatic_column", {"discretisation.spacing=0.00625", "output.vtu=false"}, "verif_hs80");
   const auto& a = j["analysis"];
-  // Issue 6: within 3 % of rho g h. At the default resolution H/40 (h = 1.5 dx) every layer deeper
-  // than 2h is within 3 % of rho0 g H (measured 2.5 %); the error relative to the local rho0 g (H - y)
-  // carries the O(dx) free-surface shift of summation density (measured 5.4 % at depth H/4) and is
-  // asserted at H/80 in tests/heavy/test_fluid_heavy.cpp (measured 1.4 %).
   EXPECT_LT(a["hydrostatic_error_global_max_rel"].get<double>(), 0.03);
+  EXPECT_LT(a["hydrostatic_error_max_rel"].get<double>(), 0.03);
   EXPECT_EQ(j["max_particles_outside"].get<std::size_t>(), 0u);
   EXPECT_EQ(j["status"], "completed");
-  std::printf("hydrostatic H/40: max |p - rho0 g (H - y)| / (rho0 g H) below 2h = %.4f, local max (depth >= H/4) "
-              "%.4f, %zu particles outside\n",
+  std::printf("hydrostatic H/80: max |p - rho0 g (H - y)| / (rho0 g H) below 2h = %.4f, local max "
+              "|p - rho0 g (H - y)| / (rho0 g (H - y)) at depth >= H/4 = %.4f, %zu particles outside\n",
               a["hydrostatic_error_global_max_rel"].get<double>(), a["hydrostatic_error_max_rel"].get<double>(),
               j["max_particles_outside"].get<std::size_t>());
 }
@@ -149,4 +152,25 @@ TEST(FluidDamBreak, NoLeakageThroughTheWalls)
   EXPECT_GT(j["analysis"]["final_surge_front_m"].get<double>(), 0.55);
   std::printf("dam_break_2d a/16: final front %.4f m, %zu particles outside\n",
               j["analysis"]["final_surge_front_m"].get<double>(), j["max_particles_outside"].get<std::size_t>());
+}
+
+TEST(FluidDamBreakCylinder, SmokeResolutionThroughTheImpacts)
+{
+  // 3-D dam break past the cylinder at the smoke resolution dx = 0.05 m (576 fluid particles, 2 s at
+  // 1 thread) to t = 0.6 s: past the impact on the cylinder (~0.25 s) and on the far wall (~0.5 s).
+  // The default resolution (dx = 0.0125 m) is the heavy test in tests/heavy/test_fluid_heavy.cpp.
+  const auto j = run_case("dam_break_cylinder", {"discretisation.spacing=0.05", "time.end=0.6", "output.vtu=false"},
+                          "verif_dbc");
+  EXPECT_EQ(j["status"], "completed");
+  // No particle behind a wall plane or inside the cylinder by more than half a spacing, at any output.
+  EXPECT_EQ(j["max_particles_outside"].get<std::size_t>(), 0u);
+  // The front has passed the cylinder (x = 0.96 +- 0.06 m) and reached the far wall (x = 1.6 m).
+  EXPECT_GT(j["analysis"]["final_surge_front_m"].get<double>(), 1.5);
+  // Summation-density walls and the wall contact are conservative (fluid_solver.h), so only the
+  // O(dt^2) leap-frog error remains: measured 7.6e-5 here, 3.1e-5 at the default resolution.
+  EXPECT_LT(j["energy_error_rel"].get<double>(), 0.01);
+  std::printf("dam_break_cylinder dx = 0.05 m: %zu fluid + %zu boundary particles, energy error %.2e, front %.3f m, "
+              "max penetration %.3f dx\n",
+              j["n_fluid"].get<std::size_t>(), j["n_boundary"].get<std::size_t>(), j["energy_error_rel"].get<double>(),
+              j["analysis"]["final_surge_front_m"].get<double>(), j["max_wall_penetration_spacings"].get<double>());
 }

@@ -1,0 +1,119 @@
+// The shared run driver (cases/run_loop.h): outputs on whole steps at exact interval ends, the
+// adaptive re-timing of time.adaptive, the energy blow-up stop, and the smallest principal stretch.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "cases/run_loop.h"
+
+using namespace sphfem;
+
+namespace {
+
+struct FakeRecorder {
+  double error = 0.0;
+  double energy_error() const { return error; }
+  double last_total_energy() const { return 1.0 + error; }
+  double initial_energy() const { return 1.0; }
+};
+
+RunOptions quiet()
+{
+  RunOptions o;
+  o.quiet = true;
+  return o;
+}
+
+}  // namespace
+
+TEST(RunLoop, FixedScheduleOutputsOnWholeStepsAndEndsOnTime)
+{
+  // dt_stable = 0.3 s, interval 1 s: 4 steps of 0.25 s per interval; end 2.5 s: 10 steps.
+  auto sched = StepSchedule::make(0.3, 1.0, 2.5, -1);
+  EXPECT_EQ(sched.per_output, 4);
+  EXPECT_DOUBLE_EQ(sched.dt, 0.25);
+  EXPECT_EQ(sched.n_steps, 10);
+  FakeRecorder rec;
+  std::vector<double> step_times, output_times;
+  double t_prev = 0.0;
+  const LoopResult r = run_step_loop(
+      sched, rec, quiet(), 1, false,
+      [&](long k, double t, double dt) {
+        EXPECT_NEAR(t - t_prev, dt, 1e-15) << k;
+        t_prev = t;
+        step_times.push_back(t);
+      },
+      [&](long, double t) { output_times.push_back(t); }, [](long, double, const LoopResult&) {},
+      [] { return 1.0; });
+  EXPECT_EQ(r.status, "completed");
+  EXPECT_EQ(r.steps_done, 10);
+  ASSERT_EQ(output_times.size(), 3u);  // 1 s, 2 s and the last step at 2.5 s
+  EXPECT_EQ(output_times[0], 1.0);     // exactly: interval ends are set, not accumulated
+  EXPECT_EQ(output_times[1], 2.0);
+  EXPECT_NEAR(output_times[2], 2.5, 1e-15);
+}
+
+TEST(RunLoop, AdaptiveScheduleRetimesEveryInterval)
+{
+  // The stable step halves every interval: 0.5, 0.25, 0.125 s -> 2 + 4 + 8 steps over 3 s.
+  auto sched = StepSchedule::make(0.5, 1.0, 3.0, -1);
+  FakeRecorder rec;
+  double stable = 0.5;
+  std::vector<double> dts, outputs;
+  const LoopResult r = run_step_loop(
+      sched, rec, quiet(), 1, true, [&](long, double, double dt) { dts.push_back(dt); },
+      [&](long, double t) { outputs.push_back(t); }, [](long, double, const LoopResult&) {},
+      [&] { return stable *= 0.5; });
+  EXPECT_EQ(r.status, "completed");
+  EXPECT_EQ(r.steps_done, 14);
+  EXPECT_DOUBLE_EQ(r.dt_first, 0.5);
+  EXPECT_DOUBLE_EQ(r.dt_min, 0.125);
+  ASSERT_EQ(outputs.size(), 3u);
+  EXPECT_EQ(outputs[2], 3.0);
+  double t = 0.0;
+  for (double dt : dts) t += dt;
+  EXPECT_NEAR(t, 3.0, 1e-14);  // the steps add up to the end time
+}
+
+TEST(RunLoop, EnergyBlowUpStopsTheRunAtTheOutputStep)
+{
+  auto sched = StepSchedule::make(0.1, 0.5, 10.0, -1);
+  FakeRecorder rec;
+  int outputs = 0;
+  const LoopResult r = run_step_loop(
+      sched, rec, quiet(), 1, false, [](long, double, double) {},
+      [&](long, double) {
+        if (++outputs == 3) rec.error = 2.0 * kEnergyBlowUp;
+      },
+      [](long, double, const LoopResult&) {}, [] { return 1.0; });
+  EXPECT_EQ(r.status, "unstable");
+  EXPECT_EQ(r.steps_done, 15);  // the third output step
+  EXPECT_NE(r.message.find("step 15"), std::string::npos) << r.message;
+}
+
+TEST(RunLoop, MaxStepsStopsEarlyWithAnOutput)
+{
+  auto sched = StepSchedule::make(0.1, 1.0, 10.0, 7);
+  FakeRecorder rec;
+  std::vector<long> out_steps;
+  const LoopResult r = run_step_loop(
+      sched, rec, quiet(), 1, false, [](long, double, double) {}, [&](long k, double) { out_steps.push_back(k); },
+      [](long, double, const LoopResult&) {}, [] { return 1.0; });
+  EXPECT_EQ(r.steps_done, 7);
+  ASSERT_EQ(out_steps.size(), 1u);
+  EXPECT_EQ(out_steps[0], 7);
+}
+
+TEST(RunLoop, SmallestStretchIsRotationInvariant)
+{
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d U = Eigen::Vector3d(2.0, 0.05, 1.3).asDiagonal();
+  EXPECT_NEAR(smallest_stretch(Eigen::Matrix3d(R * U)), 0.05, 1e-14);
+  // Simple shear gamma: the smallest stretch is sqrt(1 + g^2/4) - g/2.
+  Eigen::Matrix2d S;
+  S << 1.0, 3.0, 0.0, 1.0;
+  EXPECT_NEAR(smallest_stretch(S), std::sqrt(1.0 + 2.25) - 1.5, 1e-14);
+}
