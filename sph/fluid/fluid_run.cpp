@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "cases/run_loop.h"
 #include "io/atomic_file.h"
 #include "io/run_info.h"
 #include "io/solid_recorder.h"
@@ -14,9 +15,6 @@
 #include "sph/fluid/fluid_solver.h"
 
 namespace sphfem::sph::fluid {
-
-/// Relative departure of the total energy that stops a run as unstable (as for the solids).
-constexpr double kEnergyBlowUp = 0.5;
 
 template <int dim>
 nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
@@ -27,15 +25,14 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
   io::make_directories(opt.out_dir);
   FluidRecorder<dim> rec(opt.out_dir, *this);
 
-  // Outputs on whole steps: dt = interval / ceil(interval / dt_max).
-  const long per_output = std::max(1L, static_cast<long>(std::ceil(scene_.output.interval / dt_ - 1e-9)));
-  const double dt = scene_.output.interval / per_output;
+  // Outputs on whole steps (cases/run_loop.h): dt = interval / ceil(interval / dt_max).
+  auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
+  const double dt = sched.dt;
+  const long per_output = sched.per_output;
   const long per_frame =
       per_output * std::max(1L, std::lround(scene_.output.vtu_interval > 0 ? scene_.output.vtu_interval /
                                                                                  scene_.output.interval
                                                                            : 1.0));
-  long n_steps = static_cast<long>(std::ceil(scene_.time.end / dt - 1e-9));
-  if (opt.max_steps >= 0) n_steps = std::min(n_steps, opt.max_steps);
   const long n_snap = scene_.fluid.snapshots;
   auto snapshot_due = [&](long step) {
     if (n_snap <= 0) return false;
@@ -53,7 +50,7 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
                eos_.sound_speed(), viscosity_.dynamic_viscosity());
     fmt::print("sph: dt = {:.4e} s (Eq. 13 limits: acoustic {:.3e} s at Courant {}, viscous {:.3e} s, body force "
                "{:.3e} s), {} steps, {} threads\n",
-               dt, limits_.acoustic, scene_.time.courant, limits_.viscous, limits_.body_force, n_steps,
+               dt, limits_.acoustic, scene_.time.courant, limits_.viscous, limits_.body_force, sched.n_steps,
                omp_get_max_threads());
     fmt::print("sph: passes: {}\n", fmt::join(passes_, " -> "));
   }
@@ -61,58 +58,31 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
   rec.record(true);
   if (snapshot_due(0)) rec.snapshot();
 
-  double t_output = 0.0, t_steps = 0.0, cpu_steps = 0.0;
-  std::string status = "completed", message;
-  long done = 0;
   const std::size_t builds0 = list_.builds();
-  try {
-    for (long k = 1; k <= n_steps; ++k) {
-      const auto t0 = clock::now();
-      const std::clock_t c0 = std::clock();
-      step(dt);
-      cpu_steps += static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
-      t_steps += std::chrono::duration<double>(clock::now() - t0).count();
-      done = k;
-      const bool row = k % per_output == 0 || k == n_steps;
-      if (row) {
-        const auto t1 = clock::now();
-        rec.record(k % per_frame == 0 || k == n_steps);
+  const LoopResult loop = run_step_loop(
+      sched, rec, opt, scene_.output.progress_every, /*adaptive=*/false,
+      [&](long, double, double step_dt) { step(step_dt); },
+      [&](long k, double) {
+        rec.record(k % per_frame == 0 || k == sched.n_steps);
         if (snapshot_due(k)) rec.snapshot();
-        t_output += std::chrono::duration<double>(clock::now() - t1).count();
-        if (rec.energy_error() > kEnergyBlowUp)
-          throw InstabilityError(fmt::format("unstable at step {} (t = {:.6e} s): total energy {:.6e} J departs "
-                                             "from the initial {:.6e} J by {:.0f} % of its scale (bound {:.0f} %)",
-                                             k, time_, rec.last_total_energy(), rec.initial_energy(),
-                                             100 * rec.energy_error(), 100 * kEnergyBlowUp));
-      }
-      if (!opt.quiet && (k % scene_.output.progress_every == 0 || k == n_steps))
+      },
+      [&](long k, double, const LoopResult& r) {
         fmt::print("sph: step {:>8}/{} t = {:.5e} s  E = {:.6e} J  K = {:.4e} J  |v|max = {:.3g} m/s  "
                    "{:.1f} ns/particle-step\n",
-                   k, n_steps, time_, rec.last_total_energy(), rec.last_kinetic_energy(), max_speed(),
-                   1e9 * t_steps / (static_cast<double>(n) * k));
-    }
-  } catch (const InstabilityError& e) {
-    status = "unstable";
-    message = e.what();
-  }
+                   k, sched.n_steps, time_, rec.last_total_energy(), rec.last_kinetic_energy(), max_speed(),
+                   r.ns_per(n));
+      },
+      [&] { return dt_; });
   rec.flush();
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();
   j["solver"] = "sph";
-  j["status"] = status;
-  if (!message.empty()) j["error"] = message;
-  j["wall_s"] = wall;
-  j["setup_s"] = std::chrono::duration<double>(t_setup - t_start).count();
-  j["step_s"] = t_steps;
-  j["output_s"] = t_output;
-  j["ns_per_particle_step"] = 1e9 * t_steps / (static_cast<double>(n) * std::max(1L, done));
-  j["ns_per_fluid_particle_step"] = 1e9 * t_steps / (static_cast<double>(n_fluid_) * std::max(1L, done));
+  add_loop_fields(j, loop, wall, std::chrono::duration<double>(t_setup - t_start).count());
+  j["ns_per_particle_step"] = loop.ns_per(n);
+  j["ns_per_fluid_particle_step"] = loop.ns_per(n_fluid_);
   // Process CPU time of the steps (all threads): on a shared machine wall-clock timings include the
   // time other processes held the cores; cpu / threads is the wall time the steps take on idle cores.
-  j["step_cpu_s"] = cpu_steps;
-  j["cpu_ns_per_particle_step"] = 1e9 * cpu_steps / (static_cast<double>(n) * std::max(1L, done));
-  j["threads"] = omp_get_max_threads();
-  j["dt_s"] = dt;
+  j["cpu_ns_per_particle_step"] = loop.cpu_ns_per(n);
   j["dt_limits_s"] = {{"acoustic", limits_.acoustic},
                       {"viscous", std::isfinite(limits_.viscous) ? limits_.viscous : -1.0},
                       {"body_force", std::isfinite(limits_.body_force) ? limits_.body_force : -1.0}};
@@ -133,10 +103,10 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
     fmt::print("sph: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/particle-step "
                "({:.1f} ns CPU), {} list builds, energy error {:.3e}, momentum drift {:.3e}, {} particles outside the "
                "tank\n",
-               status, wall, j["setup_s"].get<double>(), t_steps, t_output, j["ns_per_particle_step"].get<double>(),
+               loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
                j["cpu_ns_per_particle_step"].get<double>(),
                list_.builds() - builds0, rec.energy_error(), rec.momentum_drift(), rec.max_outside());
-  if (status != "completed") throw InstabilityError(message);
+  if (loop.status != "completed") throw InstabilityError(loop.message);
   return j;
 }
 
