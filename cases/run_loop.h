@@ -140,6 +140,30 @@ LoopResult run_step_loop(StepSchedule& sched, const Recorder& rec, const RunOpti
   return r;
 }
 
+/// The solid solvers' progress line: "<label>: step k/n t dt E K ns/<unit>" (unit: particle-step,
+/// element-step; `units` particles or elements).
+template <class Recorder>
+auto progress_line(const char* label, const char* unit, const StepSchedule& sched, const Recorder& rec,
+                   std::size_t units)
+{
+  return [label, unit, units, &sched, &rec](long k, double t, const LoopResult& r) {
+    fmt::print("{}: step {:>8}/{} t = {:.5e} s  dt = {:.3e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/{}\n", label, k,
+               sched.n_steps, t, sched.dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(units), unit);
+  };
+}
+
+/// The solid solvers' loop: `solver.advance(k, t, dt)` (a step and its state check),
+/// `solver.current_stable_dt()` for time.adaptive, the scene's progress cadence.
+template <class Solver, class Recorder, class OutputFn>
+LoopResult run_solid_steps(Solver& solver, StepSchedule& sched, const Recorder& rec, const RunOptions& opt,
+                           long progress_every, bool adaptive, OutputFn&& write, const char* label, const char* unit,
+                           std::size_t units)
+{
+  return run_step_loop(
+      sched, rec, opt, progress_every, adaptive, [&](long k, double t, double dt) { solver.advance(k, t, dt); },
+      write, progress_line(label, unit, sched, rec, units), [&] { return solver.current_stable_dt(); });
+}
+
 /// Smallest principal stretch of F, sqrt of the smallest eigenvalue of C = F^T F (time.adaptive).
 template <class Mat>
 double smallest_stretch(const Mat& F)

@@ -109,6 +109,13 @@ class ExplicitSolid {
   /// One kick-drift-kick step of size dt (wall projection after the drift); the same arithmetic
   /// as internal_forces(true) + accelerations() between the kicks, in three fused passes.
   void step(double dt);
+  /// Step k to time t: step(dt), then the runaway check (throws InstabilityError naming step,
+  /// time, particle / element and quantity).
+  void advance(long k, double t, double dt)
+  {
+    step(dt);
+    check_state(k, t);
+  }
 
   /// Runs to time.end (or max_steps), writing outputs under options.out_dir; returns the summary
   /// entry. Throws InstabilityError (last good output kept).

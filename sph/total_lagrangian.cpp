@@ -261,18 +261,8 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   const auto t_setup = clock::now();
   write(0, 0.0);
 
-  const LoopResult loop = run_step_loop(
-      sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-      [&](long k, double t, double dt) {
-        step(dt);
-        check_state(k, t);
-      },
-      write,
-      [&](long k, double t, const LoopResult& r) {
-        fmt::print("sph: step {:>8}/{} t = {:.5e} s  dt = {:.3e} s  E = {:.6e} J  K = {:.4e} J  {:.1f} ns/particle-step\n",
-                   k, sched.n_steps, t, sched.dt, rec.last_total_energy(), rec.last_kinetic_energy(), r.ns_per(n));
-      },
-      [&] { return current_stable_dt(); });
+  const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
+                                          write, "sph", "particle-step", n);
   rec.flush();
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();

@@ -46,6 +46,13 @@ class TotalLagrangianSolid {
   void accelerations();
   /// One leap-frog step (kick-drift-kick) of size dt.
   void step(double dt);
+  /// Step k to time t: step(dt), then the runaway check (throws InstabilityError naming step,
+  /// time, particle / element and quantity).
+  void advance(long k, double t, double dt)
+  {
+    step(dt);
+    check_state(k, t);
+  }
 
   /// Runs to time.end (or max_steps), writing outputs under options.out_dir; returns the
   /// summary entry. Throws InstabilityError (last good output kept).
