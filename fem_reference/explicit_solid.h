@@ -18,6 +18,14 @@
 //     elements in a fixed order (OpenMP over elements, then over nodes: no atomics, no data race,
 //     results independent of the thread count).
 //
+// Why not deal.II's MatrixFree: it evaluates operators by sum factorisation with SIMD across cells,
+//   which pays off for high polynomial degree and linear(ised) operators. Here the element is Q1 (8
+//   nodes, 8 Gauss points: sum factorisation saves nothing), and the cost is the nonlinear law at
+//   every Gauss point (neo-Hookean / J2 return map, 60-70 % of the step: bench BM_FEM_*), which
+//   MatrixFree's FEEvaluation would call the same number of times. What MatrixFree would give --
+//   shape gradients and JxW computed once, no per-step deal.II calls, a race-free cell loop -- the
+//   precomputed Q1Geometry and the element-buffer gather already do.
+//
 // Volumetric treatment (fem.volumetric)
 //   "full":  F_q at the 2^dim Gauss points (full integration; locks volumetrically when kappa >> mu).
 //   "mean_dilatation" (default):  F-bar / mean dilatation (de Souza Neto et al. 1996; Simo, Taylor &

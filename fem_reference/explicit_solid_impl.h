@@ -31,24 +31,6 @@ using materials::Mat3;
 /// Loops shorter than this run on one thread (tests and tiny meshes: the fork/join costs more).
 constexpr std::size_t kParallelMin = 256;
 
-/// Cube root of a positive normal double: exponent/3 bit guess (within ~5 %), then three Halley
-/// steps y <- y (y^3 + 2x) / (2y^3 + x) (cubic convergence: 5e-2 -> 1e-5 -> 1e-15 -> rounding);
-/// within 1e-15 of std::cbrt, at less than half its cost (it runs 8 times per element and step).
-/// Non-positive or non-finite x give garbage, which only happens with det F <= 0 (flagged).
-inline double cube_root(double x)
-{
-  std::uint64_t bits;
-  std::memcpy(&bits, &x, sizeof bits);
-  bits = bits / 3 + 0x2A9F7893782DA1CEull;
-  double y;
-  std::memcpy(&y, &bits, sizeof y);
-  for (int k = 0; k < 3; ++k) {
-    const double y3 = y * y * y;
-    y *= (y3 + 2.0 * x) / (2.0 * y3 + x);
-  }
-  return y;
-}
-
 /// x^(1/dim) for the F-bar factor (Jbar/J)^(1/dim).
 template <int dim>
 inline double dim_root(double x)
@@ -56,7 +38,7 @@ inline double dim_root(double x)
   if constexpr (dim == 2)
     return std::sqrt(x);
   else
-    return cube_root(x);
+    return materials::cube_root(x);
 }
 
 /// Per-Gauss-point output of cell_kernel (output and tests only; the step does not fill it).

@@ -133,7 +133,8 @@ TEST(StabilityCourantStudy, FinerResolutionsMatchTheLinearisedLimit)
   };
   const std::vector<Case> cases = {
       {"sph_2d_cantilever_dx0.025", test_support::elastic_box_toml(2, 0.025), kCantilever, 2, 4000, 0.02},
-      {"sph_3d_cylinder_dx0.08", read_case("oscillating_cylinder"), {"discretisation.spacing=0.08"}, 3, 2000, 0.03}};
+      // h = 1.3 dx, as the measured limits 2.396-2.399 (the case file uses 1.0 since session 2).
+      {"sph_3d_cylinder_dx0.08", read_case("oscillating_cylinder"), {"discretisation.spacing=0.08", "sph.smoothing_ratio=1.3"}, 3, 2000, 0.03}};
   for (const auto& c : cases) {
     const Scene scene = test_support::scene_from_toml(c.toml, c.overrides);
     const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
