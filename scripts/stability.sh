@@ -2,7 +2,7 @@
 # Stability studies of issue 7 item 4, for the report: runs the Stability* tests of the
 # verification suite (seconds each: Courant sweeps, jitter, tension, hourglass) and of the heavy
 # suite (minutes: 100-period drift, finer Courant sweeps, Taylor bar, resolution studies) with
-# SPHFEM_STABILITY_OUT=outputs/stability, where they write courant_sweep.json, long_run.json,
+# SPHFEM_STABILITY_OUT=${OUTPUTS:-outputs}/stability, where they write courant_sweep.json, long_run.json,
 # tension.json, jitter.json and hourglass.json; reports/stability.py draws them.
 #   scripts/stability.sh [--force] [--quick]      BUILD=dir selects the build (default build/)
 #   --quick   the verification tests only;  --force   rerun even when results exist
@@ -11,7 +11,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
-OUT=$(pwd)/outputs/stability
+OUT=$(mkdir -p "${OUTPUTS:-outputs}" && cd "${OUTPUTS:-outputs}" && pwd)/stability  # OUTPUTS as in validate.sh
 FORCE=0 QUICK=0
 for a in "$@"; do
   case $a in
