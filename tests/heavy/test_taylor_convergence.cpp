@@ -4,9 +4,11 @@
 // plastic strain, plastic dissipation, energy balance error, run time; observed orders) next to the
 // run folders, and prints the table.
 //
-// Cost (SPH, 4 640 / 11 760 / 19 600 steps of 1 066 / 6 292 / 32 742 particles): ~18 CPU-minutes in
-// all, ~10 min on 2 idle cores (measured: 44 min with the cores shared at load ~10). The FE side
-// (only with deal.II) measured ~5x the SPH cost per node-step at R/5.
+// Cost (1 thread, cores shared at load 3-4, session 2): SPH 2 / 31 / 1455 s, FE 18 / 248 / 2463 s
+// (R/10 at Courant 0.05, 39 200 steps of 30 300 elements): about 70 minutes in all.
+// Measured (session 2): SPH length 21.743 / 21.454 / 21.447 mm, radius 6.938 / 7.347 / 7.439 mm,
+// energy balance 3.50 / 1.41 / 0.79 %; FE 21.561 / 21.497 / 21.479 mm, 7.112 / 7.302 / 7.353 mm,
+// 2.87 / 1.47 / 0.89 %; at R/10 SPH vs FE: length 0.15 %, radius 1.16 %.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -23,9 +25,14 @@ namespace {
 
 struct Level {
   const char* name;
-  double spacing;  // m
+  double spacing;       // m
+  double fem_courant;   // time.courant of the FE run (0: the case file's 0.1)
 };
-const std::vector<Level> kLevels = {{"R/2.5", 0.00128}, {"R/5", 0.00064}, {"R/10", 0.00032}};
+// The FE run at R/10 goes unstable at Courant 0.1 (t = 43 us, det F < 0 in the element at the axis
+// of the impact face, whose cells are compressed ~20x along the axis while Eq. (13) uses the reference
+// edge): it runs at 0.05. Halving the step does not move the metrics at the precision compared
+// here (cases/taylor_bar/README.md: 0.1 against 0.03 at R/2.5 agree to 5e-4).
+const std::vector<Level> kLevels = {{"R/2.5", 0.00128, 0.0}, {"R/5", 0.00064, 0.0}, {"R/10", 0.00032, 0.05}};
 const std::vector<std::string> kMetrics = {"final_length_m", "impact_radius_m", "max_equivalent_plastic_strain",
                                            "plastic_dissipation_J", "energy_balance_error_rel"};
 
@@ -34,9 +41,10 @@ nlohmann::json run_level(const std::string& solver, const Level& level)
   const std::string dir =
       fmt::format("taylor_convergence/{}_h{:.0f}um", solver, 1e6 * level.spacing);
   std::filesystem::remove_all(dir);
-  const std::string cmd = fmt::format("\"{}\" run \"{}/cases/taylor_bar/case.toml\" --solver {} --out {} --quiet "
-                                      "--set discretisation.spacing={}",
-                                      SPHFEM_BINARY, SPHFEM_SOURCE_DIR, solver, dir, level.spacing);
+  std::string cmd = fmt::format("\"{}\" run \"{}/cases/taylor_bar/case.toml\" --solver {} --out {} --quiet "
+                                "--set discretisation.spacing={}",
+                                SPHFEM_BINARY, SPHFEM_SOURCE_DIR, solver, dir, level.spacing);
+  if (solver == "fem" && level.fem_courant > 0.0) cmd += fmt::format(" --set time.courant={}", level.fem_courant);
   const int rc = std::system(cmd.c_str());
   EXPECT_EQ(rc, 0) << cmd;
   std::ifstream f(dir + "/summary.json");
