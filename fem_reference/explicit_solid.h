@@ -156,6 +156,9 @@ class ExplicitSolid {
  private:
   template <bool mean_dilatation>
   double element_forces(bool commit);
+  /// The volume-weighted patch average behind project_to_nodes.
+  template <class T>
+  std::vector<T> patch_average(const std::vector<T>& at_quadrature, const T& zero) const;
   void check_state(long step, double time) const;
 
   const Scene& scene_;

@@ -407,14 +407,14 @@ QuadratureFields ExplicitSolid<dim, Law>::quadrature_fields() const
 }
 
 template <int dim, class Law>
-std::vector<materials::Mat3> ExplicitSolid<dim, Law>::project_to_nodes(
-    const std::vector<materials::Mat3>& f) const
+template <class T>
+std::vector<T> ExplicitSolid<dim, Law>::patch_average(const std::vector<T>& f, const T& zero) const
 {
   const std::size_t n = geom_.n_nodes;
-  std::vector<materials::Mat3> out(n);
+  std::vector<T> out(n);
 #pragma omp parallel for schedule(static) if (n > detail::kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
-    materials::Mat3 s = materials::Mat3::Zero();
+    T s = zero;
     for (std::int64_t k = geom_.node_offset[i]; k < geom_.node_offset[i + 1]; ++k) {
       const std::size_t c = static_cast<std::size_t>(geom_.node_slots[k]) / nv;
       for (int q = 0; q < nq; ++q) s += geom_.JxW[c * nq + q] * f[c * nq + q];
@@ -425,20 +425,16 @@ std::vector<materials::Mat3> ExplicitSolid<dim, Law>::project_to_nodes(
 }
 
 template <int dim, class Law>
+std::vector<materials::Mat3> ExplicitSolid<dim, Law>::project_to_nodes(
+    const std::vector<materials::Mat3>& f) const
+{
+  return patch_average(f, materials::Mat3::Zero().eval());
+}
+
+template <int dim, class Law>
 std::vector<double> ExplicitSolid<dim, Law>::project_to_nodes(const std::vector<double>& f) const
 {
-  const std::size_t n = geom_.n_nodes;
-  std::vector<double> out(n);
-#pragma omp parallel for schedule(static) if (n > detail::kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
-    double s = 0.0;
-    for (std::int64_t k = geom_.node_offset[i]; k < geom_.node_offset[i + 1]; ++k) {
-      const std::size_t c = static_cast<std::size_t>(geom_.node_slots[k]) / nv;
-      for (int q = 0; q < nq; ++q) s += geom_.JxW[c * nq + q] * f[c * nq + q];
-    }
-    out[i] = s / geom_.node_patch_volume[i];
-  }
-  return out;
+  return patch_average(f, 0.0);
 }
 
 template <int dim, class Law>
@@ -501,13 +497,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   check_state(0, 0.0);
   accelerations();
   auto write = [&](long step, double t) {
-    io::SolidState<dim> s;
-    s.time = t;
-    s.step = step;
-    s.x = &x;
-    s.v = &v;
-    s.strain_energy = strain_energy_;
-    s.plastic_dissipation = plastic_dissipation_;
+    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy_, plastic_dissipation_);
     const QuadratureFields qf = quadrature_fields();
     const auto F_nodes = project_to_nodes(qf.deformation_gradient);
     const auto sigma_nodes = project_to_nodes(qf.cauchy_stress);

@@ -48,6 +48,20 @@ struct SolidState {
   /// The solver's own maximum of the equivalent plastic strain (e.g. over FE quadrature points);
   /// when negative, the maximum of `equivalent_plastic_strain` over the nodes is reported.
   double max_equivalent_plastic_strain = -1.0;
+
+  /// The fields every solver sets at an output; the nodal fields stay null until set.
+  static SolidState at(long step, double time, const std::vector<Point>& x, const std::vector<Point>& v,
+                       double strain_energy, double plastic_dissipation)
+  {
+    SolidState s;
+    s.time = time;
+    s.step = step;
+    s.x = &x;
+    s.v = &v;
+    s.strain_energy = strain_energy;
+    s.plastic_dissipation = plastic_dissipation;
+    return s;
+  }
 };
 
 template <int dim>

@@ -239,13 +239,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   check_state(0, 0.0);
   accelerations();
   auto write = [&](long step, double t) {
-    io::SolidState<dim> s;
-    s.time = t;
-    s.step = step;
-    s.x = &x;
-    s.v = &v;
-    s.strain_energy = strain_energy_;
-    s.plastic_dissipation = plastic_dissipation_;
+    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy_, plastic_dissipation_);
     const auto F3 = deformation_gradient3();
     const auto sigma = cauchy_stress();
     std::vector<double> eps;
