@@ -212,6 +212,25 @@ TEST(StabilityCourantStudy, TaylorBarPlasticLimitIsBelowTheElasticReferenceLimit
   stability::record_result("courant_sweep.json", "sph_3d_taylor_bar_dx0.00128", j);
 }
 
+/// First period of the 2-D cantilever (tip zero crossings 0 and 2) at spacing dx, hourglass
+/// coefficient alpha, position jitter and seed; runs in out_dir. 0 when fewer than 3 crossings.
+double cantilever_first_period(double dx, double alpha, double jitter, long seed, const std::string& out_dir)
+{
+  std::vector<std::string> ov = kCantilever;
+  for (const auto& o : {std::string("time.end=1.3"), std::string("output.interval=0.005"),
+                        fmt::format("sph.hourglass_coefficient={}", alpha),
+                        fmt::format("initial.position_jitter={}", jitter), fmt::format("initial.seed={}", seed)})
+    ov.push_back(o);
+  const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(2, dx), ov);
+  RunOptions opt;
+  opt.out_dir = out_dir;
+  opt.quiet = true;
+  sph::run_sph_solid<2>(scene, opt);
+  const auto csv = test_support::read_csv(out_dir + "/sph/history.csv");
+  const auto z = stability::zero_crossings(csv.column("time_s"), csv.column("tip_displacement_x_m"));
+  return z.size() >= 3 ? z[2] - z[0] : 0.0;
+}
+
 // Resolution dependence of the hourglass control's accuracy effect (alpha_hg = 1): the estimate of
 // tests/verification/test_stability.cpp, |dT/T| <= alpha (h/t)^2 / 2, scales as h^2, so it must hold
 // at every resolution, and the effect must at least halve per halving of dx (order >= 1; the
@@ -219,19 +238,7 @@ TEST(StabilityCourantStudy, TaylorBarPlasticLimitIsBelowTheElasticReferenceLimit
 TEST(StabilityHourglassStudy, AccuracyEffectShrinksWithResolution)
 {
   auto first_period = [](double dx, double alpha, double jitter, long seed) {
-    std::vector<std::string> ov = kCantilever;
-    for (const auto& o : {std::string("time.end=1.3"), std::string("output.interval=0.005"),
-                          fmt::format("sph.hourglass_coefficient={}", alpha),
-                          fmt::format("initial.position_jitter={}", jitter), fmt::format("initial.seed={}", seed)})
-      ov.push_back(o);
-    const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(2, dx), ov);
-    RunOptions opt;
-    opt.out_dir = "hourglass_study";
-    opt.quiet = true;
-    sph::run_sph_solid<2>(scene, opt);
-    const auto csv = test_support::read_csv("hourglass_study/sph/history.csv");
-    const auto z = stability::zero_crossings(csv.column("time_s"), csv.column("tip_displacement_x_m"));
-    return z.size() >= 3 ? z[2] - z[0] : 0.0;
+    return cantilever_first_period(dx, alpha, jitter, seed, "hourglass_study");
   };
   nlohmann::json out;
   double previous = 0.0;
@@ -263,19 +270,7 @@ TEST(StabilityHourglassStudy, AccuracyEffectShrinksWithResolution)
 TEST(StabilityJitterStudy, HourglassControlCuresTheJitterSoftening)
 {
   auto first_period = [](double dx, double alpha, double jitter, long seed) {
-    std::vector<std::string> ov = kCantilever;
-    for (const auto& o : {std::string("time.end=1.3"), std::string("output.interval=0.005"),
-                          fmt::format("sph.hourglass_coefficient={}", alpha),
-                          fmt::format("initial.position_jitter={}", jitter), fmt::format("initial.seed={}", seed)})
-      ov.push_back(o);
-    const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(2, dx), ov);
-    RunOptions opt;
-    opt.out_dir = "jitter_study";
-    opt.quiet = true;
-    sph::run_sph_solid<2>(scene, opt);
-    const auto csv = test_support::read_csv("jitter_study/sph/history.csv");
-    const auto z = stability::zero_crossings(csv.column("time_s"), csv.column("tip_displacement_x_m"));
-    return z.size() >= 3 ? z[2] - z[0] : 0.0;
+    return cantilever_first_period(dx, alpha, jitter, seed, "jitter_study");
   };
   nlohmann::json out;
   double finest[2] = {0.0, 0.0};
