@@ -15,8 +15,9 @@ using namespace sphfem;
 
 namespace {
 
-// A 3-D box of n^3 nodes (spacing 1/(n-1) m), h = 1.3 spacing: ~60 neighbours per particle.
-std::string box_case(int n, const std::string& model)
+// A 3-D box of n^3 nodes (spacing 0.02 m) with h = ratio x spacing: 58 neighbours per interior
+// particle at ratio 1.2 (the issue-7 target's 50-60), 73 at 1.3.
+std::string box_case(int n, const std::string& model, double ratio)
 {
   const double dx = 0.02;
   const double L = dx * (n - 1);
@@ -26,14 +27,17 @@ std::string box_case(int n, const std::string& model)
                                "yield_stress = 0.4e9\nhardening_modulus = 0.1e9\n";
   return fmt::format("[case]\nname = \"bench\"\n[geometry]\nshape = \"box\"\nsize = [{0}, {0}, {0}]\n"
                      "[discretisation]\nspacing = {1}\n[material]\n{2}[time]\nend = 1.0\ncourant = 0.3\n"
-                     "[output]\ninterval = 1.0\nvtu = false\n[sph]\nsmoothing_ratio = 1.3\n",
-                     L, dx, material);
+                     "[output]\ninterval = 1.0\nvtu = false\n[sph]\nsmoothing_ratio = {3}\n",
+                     L, dx, material, ratio);
 }
 
+// Benchmark arguments: {n, 10 x smoothing ratio}; the ratio defaults to 1.3.
 template <class Fn>
-void with_solid(const std::string& model, int n, Fn&& fn)
+void with_solid(const std::string& model, const benchmark::State& state, Fn&& fn)
 {
-  const Scene scene = test_support::scene_from_toml(box_case(n, model));
+  const int n = static_cast<int>(state.range(0));
+  const double ratio = state.range(1) > 0 ? 0.1 * static_cast<double>(state.range(1)) : 1.3;
+  const Scene scene = test_support::scene_from_toml(box_case(n, model, ratio));
   const NodeSet<3> nodes = build_node_set<3>(scene);
   const auto material = materials::make_solid_material(scene.material);
   std::visit(
@@ -94,17 +98,17 @@ BENCHMARK(BM_ReferenceGradients)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond
 
 static void BM_TL_DeformationAndStress(benchmark::State& state, const std::string& model)
 {
-  with_solid(model, static_cast<int>(state.range(0)), [&](auto& solid, const auto& nodes) {
+  with_solid(model, state, [&](auto& solid, const auto& nodes) {
     for (auto _ : state) benchmark::DoNotOptimize(solid.deformation_and_stress(false));
     set_counters(state, nodes.size(), solid.gradients().rows.mean_row_size());
   });
 }
-BENCHMARK_CAPTURE(BM_TL_DeformationAndStress, neo_hookean, std::string("neo_hookean"))->Arg(30);
-BENCHMARK_CAPTURE(BM_TL_DeformationAndStress, j2_plasticity, std::string("j2_plasticity"))->Arg(30);
+BENCHMARK_CAPTURE(BM_TL_DeformationAndStress, neo_hookean, std::string("neo_hookean"))->Args({30, 12})->Args({30, 13});
+BENCHMARK_CAPTURE(BM_TL_DeformationAndStress, j2_plasticity, std::string("j2_plasticity"))->Args({30, 13});
 
 static void BM_TL_InternalForce(benchmark::State& state, const std::string& model)
 {
-  with_solid(model, static_cast<int>(state.range(0)), [&](auto& solid, const auto& nodes) {
+  with_solid(model, state, [&](auto& solid, const auto& nodes) {
     solid.deformation_and_stress(false);
     for (auto _ : state) {
       solid.accelerations();
@@ -113,13 +117,13 @@ static void BM_TL_InternalForce(benchmark::State& state, const std::string& mode
     set_counters(state, nodes.size(), solid.gradients().rows.mean_row_size());
   });
 }
-BENCHMARK_CAPTURE(BM_TL_InternalForce, neo_hookean, std::string("neo_hookean"))->Arg(30);
+BENCHMARK_CAPTURE(BM_TL_InternalForce, neo_hookean, std::string("neo_hookean"))->Args({30, 12})->Args({30, 13});
 
 // A whole leap-frog step as the solver runs it: the scene declares no gravity, no fixed nodes,
 // no wall, so those passes are not assembled.
 static void BM_TL_Step(benchmark::State& state, const std::string& model)
 {
-  with_solid(model, static_cast<int>(state.range(0)), [&](auto& solid, const auto& nodes) {
+  with_solid(model, state, [&](auto& solid, const auto& nodes) {
     solid.deformation_and_stress(false);
     solid.accelerations();
     const double dt = 1e-7;
@@ -127,14 +131,18 @@ static void BM_TL_Step(benchmark::State& state, const std::string& model)
     set_counters(state, nodes.size(), solid.gradients().rows.mean_row_size());
   });
 }
-BENCHMARK_CAPTURE(BM_TL_Step, neo_hookean, std::string("neo_hookean"))->Arg(20)->Arg(30);
-BENCHMARK_CAPTURE(BM_TL_Step, j2_plasticity, std::string("j2_plasticity"))->Arg(30);
+BENCHMARK_CAPTURE(BM_TL_Step, neo_hookean, std::string("neo_hookean"))
+    ->Args({12, 12})
+    ->Args({20, 12})
+    ->Args({30, 12})
+    ->Args({30, 13});
+BENCHMARK_CAPTURE(BM_TL_Step, j2_plasticity, std::string("j2_plasticity"))->Args({30, 12})->Args({30, 13});
 
 // The same step composed by hand from the core loops only, as a build without the optional
 // passes would run it: BM_TL_Step/neo_hookean/30 must match it within noise (skip-cost check).
 static void BM_TL_CorePassesOnly(benchmark::State& state)
 {
-  with_solid("neo_hookean", static_cast<int>(state.range(0)), [&](auto& solid, const auto& nodes) {
+  with_solid("neo_hookean", state, [&](auto& solid, const auto& nodes) {
     solid.deformation_and_stress(false);
     solid.accelerations();
     const double dt = 1e-7, half = 0.5 * dt;
@@ -153,4 +161,4 @@ static void BM_TL_CorePassesOnly(benchmark::State& state)
     set_counters(state, n, solid.gradients().rows.mean_row_size());
   });
 }
-BENCHMARK(BM_TL_CorePassesOnly)->Arg(30);
+BENCHMARK(BM_TL_CorePassesOnly)->Args({30, 13});
