@@ -13,7 +13,9 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# -fno-math-errno: no code here reads errno; without it GCC keeps every unused std::log / std::sqrt
+# call (for its errno side effect) and guards inlined square roots with a library-call branch.
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 
 # The FE reference is built when deal.II is found (a warning says when it is not); the SPH side
 # (solids and fluids) builds and tests without it: -DSPHFEM_WITH_DEALII=OFF.

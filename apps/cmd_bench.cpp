@@ -1,10 +1,16 @@
-// sphfem bench: end-to-end timings (ns per node-step for SPH, per element-step for FE) at two
-// resolutions and 1 and 2 threads, peak resident memory per particle from the two sizes (the
-// fixed part of the process cancels), parallel efficiency; printed with the machine and
-// compiler and written as JSON for the report's run-time-against-error plot.
+// sphfem bench: end-to-end timings at two resolutions and 1 and 2 threads (issue 7):
+//   sph    total-Lagrangian solid, ns per particle-step  (solid case, default the oscillating cylinder)
+//   fem    deal.II reference, ns per element-step         (the same solid case and node set)
+//   fluid  weakly compressible fluid, ns per fluid-particle-step, neighbour search included
+//          (fluid case, default the 3-D dam break past a cylinder)
+// with peak resident memory per particle / node from the two sizes (the fixed part of the process
+// cancels) and the parallel efficiency t1 / (2 t2), printed with the machine and compiler and
+// written as JSON (outputs/bench/bench.json).
 //
 // Each configuration runs in its own child process (`sphfem run ... --quiet`), so peak RSS and
-// thread pools are per configuration.
+// thread pools are per configuration, `--repeat` times: the fastest run is the timing (on a
+// shared or virtualised machine the slower runs measure the neighbours), all runs are in the JSON.
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -12,7 +18,6 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #include "apps/commands.h"
 #include "cases/case_reader.h"
@@ -26,16 +31,62 @@ namespace {
 struct BenchArgs {
   std::string case_file = "cases/oscillating_cylinder/case.toml";
   std::vector<double> spacings = {0.08, 0.04};
+  std::string fluid_case = "cases/dam_break_cylinder/case.toml";
+  std::vector<double> fluid_spacings = {0.025, 0.02};
   std::vector<int> threads = {1, 2};
-  std::vector<std::string> solvers = {"sph", "fem"};
+  std::vector<std::string> solvers = {"sph", "fem", "fluid"};
   long steps = 200;
+  int repeat = 3;
   std::string out = "outputs/bench";
   std::vector<std::string> sets;
 };
 
+/// What each solver is timed on and in which unit.
+struct SolverBench {
+  std::string case_file;
+  std::vector<double> spacings;
+  std::string run_solver;  ///< --solver of `sphfem run`
+  std::string unit;        ///< "particle-step", "element-step", "fluid-particle-step"
+  std::string ns_key;      ///< the summary.json key of the timing
+  std::string size_key;    ///< the summary.json key of the count the memory is divided by
+};
+
+SolverBench solver_bench(const BenchArgs& a, const std::string& solver)
+{
+  if (solver == "fem") return {a.case_file, a.spacings, "fem", "element-step", "ns_per_element_step", "n_nodes"};
+  if (solver == "fluid")
+    return {a.fluid_case, a.fluid_spacings, "sph", "fluid-particle-step", "ns_per_fluid_particle_step", "n_fluid"};
+  return {a.case_file, a.spacings, "sph", "particle-step", "ns_per_node_step", "n_nodes"};
+}
+
+bool solver_built(const std::string& solver)
+{
+#ifndef SPHFEM_HAVE_DEALII
+  if (solver == "fem") return false;
+#endif
+#ifndef SPHFEM_HAVE_FLUIDS
+  if (solver == "fluid") return false;
+#endif
+  return true;
+}
+
 std::string self_executable()
 {
   return std::filesystem::read_symlink("/proc/self/exe").string();
+}
+
+/// One child run; returns the solver's summary.json entry.
+nlohmann::json run_once(const std::string& exe, const BenchArgs& a, const SolverBench& sb, const std::string& dir,
+                        double h, int threads)
+{
+  std::string cmd = fmt::format("OMP_NUM_THREADS={} '{}' run '{}' --solver {} --out '{}' --quiet --threads {} "
+                                "--max-steps {} --set discretisation.spacing={} --set output.vtu=false",
+                                threads, exe, sb.case_file, sb.run_solver, dir, threads, a.steps, h);
+  if (sb.case_file == a.case_file)
+    for (const auto& s : a.sets) cmd += fmt::format(" --set '{}'", s);
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) throw std::runtime_error(fmt::format("bench: run failed ({}): {}", rc, cmd));
+  return io::read_json_or_empty(dir + "/summary.json")[sb.run_solver];
 }
 
 void bench(const BenchArgs& a)
@@ -43,45 +94,54 @@ void bench(const BenchArgs& a)
   const std::string exe = self_executable();
   io::make_directories(a.out);
   nlohmann::json runs = nlohmann::json::array();
-  fmt::print("sphfem bench: {} on {}\n", a.case_file, io::machine_description());
-  fmt::print("{:<5} {:>9} {:>8} {:>8} {:>7} {:>14} {:>12} {:>10}\n", "solv", "spacing_m", "nodes", "elements",
-             "threads", "ns/unit-step", "peak_MB", "wall_s");
+  const char* wait_policy = std::getenv("OMP_WAIT_POLICY");
+  fmt::print("sphfem bench on {} ({}), OMP_WAIT_POLICY={}, fastest of {} runs of {} steps\n",
+             io::machine_description(), io::compiler_description(), wait_policy ? wait_policy : "(default)", a.repeat,
+             a.steps);
+  fmt::print("{:<6} {:>9} {:>8} {:>8} {:>7} {:>10} {:>20} {:>10} {:>8}\n", "solver", "spacing_m", "nodes", "units",
+             "threads", "ns/unit", "unit", "peak_MB", "wall_s");
   for (const auto& solver : a.solvers) {
-#ifndef SPHFEM_HAVE_DEALII
-    if (solver == "fem") {
-      fmt::print("fem: skipped (built without deal.II)\n");
+    if (!solver_built(solver)) {
+      fmt::print("{}: skipped (not in this build)\n", solver);
       continue;
     }
-#endif
-    for (double h : a.spacings)
+    const SolverBench sb = solver_bench(a, solver);
+    for (double h : sb.spacings)
       for (int t : a.threads) {
         const std::string dir = fmt::format("{}/{}_h{}_t{}", a.out, solver, h, t);
-        std::string cmd = fmt::format("'{}' run '{}' --solver {} --out '{}' --quiet --threads {} --max-steps {} "
-                                      "--set discretisation.spacing={} --set output.vtu=false",
-                                      exe, a.case_file, solver, dir, t, a.steps, h);
-        for (const auto& s : a.sets) cmd += fmt::format(" --set '{}'", s);
-        const int rc = std::system((fmt::format("OMP_NUM_THREADS={} ", t) + cmd).c_str());
-        if (rc != 0) throw std::runtime_error(fmt::format("bench: run failed ({}): {}", rc, cmd));
-        const nlohmann::json s = io::read_json_or_empty(dir + "/summary.json")[solver];
+        std::vector<double> all;
+        nlohmann::json best;
+        double rss = 0.0;
+        for (int rep = 0; rep < a.repeat; ++rep) {
+          const nlohmann::json s = run_once(exe, a, sb, dir, h, t);
+          const double ns = s.value(sb.ns_key, 0.0);
+          all.push_back(ns);
+          rss = std::max(rss, s.value("peak_rss_bytes", 0.0));
+          if (best.is_null() || ns < best.value(sb.ns_key, 0.0)) best = s;
+        }
         nlohmann::json r;
         r["solver"] = solver;
+        r["case"] = sb.case_file;
         r["spacing_m"] = h;
         r["threads"] = t;
-        r["n_nodes"] = s["n_nodes"];
-        r["n_steps"] = s["n_steps"];
-        r["wall_s"] = s["wall_s"];
-        r["peak_rss_bytes"] = s["peak_rss_bytes"];
-        const bool fem = solver == "fem";
-        r["n_elements"] = fem ? s.value("n_elements", 0) : 0;
-        r["ns_per_unit_step"] = fem ? s.value("ns_per_element_step", 0.0) : s.value("ns_per_node_step", 0.0);
-        r["unit"] = fem ? "element-step" : "node-step";
-        fmt::print("{:<5} {:>9.4g} {:>8} {:>8} {:>7} {:>14.1f} {:>12.1f} {:>10.2f}\n", solver, h,
-                   r["n_nodes"].get<long>(), r["n_elements"].get<long>(), t, r["ns_per_unit_step"].get<double>(),
-                   r["peak_rss_bytes"].get<double>() / 1e6, r["wall_s"].get<double>());
+        r["n_nodes"] = best["n_nodes"];
+        r["n_units"] = solver == "fem" ? best.value("n_elements", 0L) : best.value(sb.size_key, 0L);
+        r["memory_count"] = best.value(sb.size_key, 0L);
+        r["n_steps"] = best["n_steps"];
+        r["neighbours_mean"] = best.value("neighbours_mean", 0.0);
+        r["wall_s"] = best["wall_s"];
+        r["peak_rss_bytes"] = rss;
+        r["unit"] = sb.unit;
+        r["ns_per_unit_step"] = best.value(sb.ns_key, 0.0);
+        r["ns_per_unit_step_all_runs"] = all;
+        if (solver == "fluid") r["ns_per_particle_step"] = best.value("ns_per_particle_step", 0.0);
+        fmt::print("{:<6} {:>9.4g} {:>8} {:>8} {:>7} {:>10.1f} {:>20} {:>10.1f} {:>8.2f}\n", solver, h,
+                   r["n_nodes"].get<long>(), r["n_units"].get<long>(), t, r["ns_per_unit_step"].get<double>(),
+                   sb.unit, rss / 1e6, r["wall_s"].get<double>());
         runs.push_back(r);
       }
   }
-  // Derived: memory per node from the two sizes, parallel efficiency t1 / (2 t2).
+  // Derived: memory per particle / node from the two sizes, parallel efficiency t1 / (2 t2).
   nlohmann::json derived = nlohmann::json::array();
   for (const auto& solver : a.solvers)
     for (int t : a.threads) {
@@ -91,29 +151,37 @@ void bench(const BenchArgs& a)
       if (same.size() < 2) continue;
       const auto& s0 = same.front();
       const auto& s1 = same.back();
-      const double dn = s1["n_nodes"].get<double>() - s0["n_nodes"].get<double>();
       const double dm = s1["peak_rss_bytes"].get<double>() - s0["peak_rss_bytes"].get<double>();
-      derived.push_back({{"solver", solver}, {"threads", t}, {"bytes_per_node", dm / dn}});
-      fmt::print("{}: peak memory per node (from the two sizes, {} threads): {:.0f} bytes\n", solver, t, dm / dn);
-    }
-  for (const auto& solver : a.solvers)
-    for (double h : a.spacings) {
-      double t1 = 0, t2 = 0;
-      for (const auto& r : runs)
-        if (r["solver"] == solver && r["spacing_m"] == h) {
-          if (r["threads"] == 1) t1 = r["ns_per_unit_step"];
-          if (r["threads"] == 2) t2 = r["ns_per_unit_step"];
-        }
-      if (t1 > 0 && t2 > 0) {
-        derived.push_back({{"solver", solver}, {"spacing_m", h}, {"parallel_efficiency_2", t1 / (2 * t2)}});
-        fmt::print("{}: parallel efficiency at 2 threads, spacing {}: {:.0f} %\n", solver, h, 100 * t1 / (2 * t2));
+      const double dn = s1["memory_count"].get<double>() - s0["memory_count"].get<double>();
+      const std::string per = solver == "fluid" ? "fluid_particle" : solver == "fem" ? "node" : "particle";
+      nlohmann::json d = {{"solver", solver}, {"threads", t}, {"bytes_per_" + per, dm / dn}};
+      std::string also;
+      if (solver == "fluid") {  // the wall particles grow with the tank's surface: per particle of either kind too
+        const double dp = s1["n_nodes"].get<double>() - s0["n_nodes"].get<double>();
+        d["bytes_per_particle"] = dm / dp;
+        also = fmt::format(", {:.0f} bytes per particle (fluid and wall)", dm / dp);
       }
+      derived.push_back(d);
+      fmt::print("{}: peak memory per {} (from the two sizes, {} threads): {:.0f} bytes{}\n", solver,
+                 per == "fluid_particle" ? "fluid particle" : per, t, dm / dn, also);
     }
+  for (const auto& r1 : runs)
+    if (r1["threads"] == 1)
+      for (const auto& r2 : runs)
+        if (r2["threads"] == 2 && r2["solver"] == r1["solver"] && r2["spacing_m"] == r1["spacing_m"]) {
+          const double e = r1["ns_per_unit_step"].get<double>() / (2 * r2["ns_per_unit_step"].get<double>());
+          derived.push_back({{"solver", r1["solver"]}, {"spacing_m", r1["spacing_m"]}, {"parallel_efficiency_2", e}});
+          fmt::print("{}: parallel efficiency at 2 threads, spacing {}: {:.0f} %\n", r1["solver"].get<std::string>(),
+                     r1["spacing_m"].get<double>(), 100 * e);
+        }
   nlohmann::json j;
   j["machine"] = io::machine_description();
   j["compiler"] = io::compiler_description();
+  j["omp_wait_policy"] = wait_policy ? wait_policy : "";
   j["case"] = a.case_file;
+  j["fluid_case"] = a.fluid_case;
   j["steps"] = a.steps;
+  j["repeat"] = a.repeat;
   j["runs"] = runs;
   j["derived"] = derived;
   io::write_json_atomic(a.out + "/bench.json", j);
@@ -125,14 +193,25 @@ void bench(const BenchArgs& a)
 void add_bench_command(CLI::App& app)
 {
   auto args = std::make_shared<BenchArgs>();
-  CLI::App* cmd = app.add_subcommand("bench", "End-to-end timings and memory per node at two sizes, 1 and 2 threads");
-  cmd->add_option("--case", args->case_file, "case file")->check(CLI::ExistingFile)->capture_default_str();
-  cmd->add_option("--spacings", args->spacings, "node spacings [m]")->delimiter(',')->capture_default_str();
+  CLI::App* cmd = app.add_subcommand(
+      "bench", "End-to-end timings and memory per particle / node at two sizes, 1 and 2 threads (sph, fem, fluid)");
+  cmd->add_option("--case", args->case_file, "solid case file (sph, fem)")->check(CLI::ExistingFile)->capture_default_str();
+  cmd->add_option("--spacings", args->spacings, "solid node spacings [m]")->delimiter(',')->capture_default_str();
+  cmd->add_option("--fluid-case", args->fluid_case, "fluid case file")->check(CLI::ExistingFile)->capture_default_str();
+  cmd->add_option("--fluid-spacings", args->fluid_spacings, "fluid particle spacings [m]")
+      ->delimiter(',')
+      ->capture_default_str();
   cmd->add_option("--threads", args->threads, "thread counts")->delimiter(',')->capture_default_str();
-  cmd->add_option("--solvers", args->solvers, "solvers")->delimiter(',')->check(CLI::IsMember({"sph", "fem"}));
+  cmd->add_option("--solvers", args->solvers, "solvers")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"sph", "fem", "fluid"}))
+      ->capture_default_str();
   cmd->add_option("--steps", args->steps, "steps per run")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--repeat", args->repeat, "runs per configuration (the fastest is reported)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "output directory")->capture_default_str();
-  cmd->add_option("--set", args->sets, "override a case key for every run (repeatable)");
+  cmd->add_option("--set", args->sets, "override a solid-case key for every sph / fem run (repeatable)");
   cmd->callback([args] { bench(*args); });
 }
 

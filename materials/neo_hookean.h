@@ -60,7 +60,7 @@ class NeoHookean {
   }
 
   /// Uniform interface with history-dependent laws (history unused).
-  StressResponse evaluate(const Mat3& F, const History&, History&) const
+  SPHFEM_ALWAYS_INLINE StressResponse evaluate(const Mat3& F, const History&, History&) const
   {
     const double J = F.determinant();
     if (!(J > 0.0)) {

@@ -14,6 +14,11 @@ using Mat3 = Eigen::Matrix3d;
 using Vec3 = Eigen::Vector3d;
 
 /// Deviatoric part A - tr(A)/3 I.
+/// Forces inlining of a constitutive update into the solvers' per-particle / per-Gauss-point
+/// loops (GCC otherwise outlines the neo-Hookean update and spills the loop state around the call:
+/// 8 % of a TL-SPH step).
+#define SPHFEM_ALWAYS_INLINE inline __attribute__((always_inline))
+
 inline Mat3 deviator(const Mat3& A) { return A - (A.trace() / 3.0) * Mat3::Identity(); }
 
 /// sqrt(3/2 s:s) of a stress tensor (von Mises equivalent stress).

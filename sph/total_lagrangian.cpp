@@ -17,8 +17,42 @@ namespace sphfem::sph {
 
 using materials::Mat3;
 
-template <int dim>
-using GVec = Eigen::Matrix<GradientScalar, dim, 1>;
+namespace {
+
+/// The inner loop of both neighbour passes, over the entries k in [begin, end) of one row:
+///   Out = sum_k  y_{b_k} (x) w_k   (Eq. 16: y = V u padded, Out a padded dim x dim matrix), or
+///   Out = sum_k  Q_{b_k} w_k       (Eq. 17: Q padded dim x dim, Out a padded vector),
+/// with w_k the dim stored kernel-gradient components of entry k and b_k = index[k]. Each update is
+/// dim packet FMAs. Four partial sums (entries k mod 4) keep 4 dim independent FMA chains in
+/// flight: with one chain the loop runs at the FMA latency (4 cycles a pair), 2.3x slower.
+template <class Out, class In>
+SPHFEM_ALWAYS_INLINE Out row_gather(std::int64_t begin, std::int64_t end, const std::int32_t* index, const GradientScalar* w,
+                      const In* in)
+{
+  constexpr int dim = In::ColsAtCompileTime == 1 ? Out::ColsAtCompileTime : In::ColsAtCompileTime;
+  auto add = [&](Out& acc, std::int64_t k) {
+    const In& v = in[index[k]];
+    const GradientScalar* wk = w + dim * k;
+    for (int j = 0; j < dim; ++j) {
+      if constexpr (In::ColsAtCompileTime == 1)
+        acc.col(j) += v * static_cast<double>(wk[j]);  // y_b (x) w_ab, column j
+      else
+        acc += v.col(j) * static_cast<double>(wk[j]);  // Q_b w_ab
+    }
+  };
+  Out s0 = Out::Zero(), s1 = Out::Zero(), s2 = Out::Zero(), s3 = Out::Zero();
+  std::int64_t k = begin;
+  for (; k + 3 < end; k += 4) {
+    add(s0, k);
+    add(s1, k + 1);
+    add(s2, k + 2);
+    add(s3, k + 3);
+  }
+  for (; k < end; ++k) add(s0, k);
+  return (s0 + s1) + (s2 + s3);
+}
+
+}  // namespace
 
 template <int dim, class Law>
 TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const NodeSet<dim>& nodes, Law law)
@@ -33,7 +67,8 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
   acc.assign(n, Point::Zero());
   F.assign(n, Mat::Identity());
   P.assign(n, Mat::Zero());
-  Q.assign(n, Mat::Zero());
+  Q.assign(n, PaddedMat::Zero());
+  weighted_displacement_.assign(n, PaddedVec::Zero());
   energy_density_.assign(n, 0.0);
   mass.resize(n);
   for (std::size_t a = 0; a < n; ++a) mass[a] = scene.material.density * nodes.volume[a];
@@ -69,7 +104,8 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
 }
 
 template <int dim, class Law>
-double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
+template <bool with_energy>
+double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
 {
   const std::size_t n = x.size();
   const auto& rows = grad_.rows;
@@ -77,37 +113,42 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
   const double* V = nodes_.volume.data();
   const std::int64_t* offset = rows.offset.data();
   const std::int32_t* index = rows.index.data();
-  const Point* xc = x.data();
+  const Point* X = nodes_.X.data();
+  PaddedVec* y = weighted_displacement_.data();
   double energy = 0.0, dissipation = 0.0;
   std::int64_t bad = -1;
-#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad)
-  for (std::size_t a = 0; a < n; ++a) {
-    // Eq. (16): F_a = [sum_b (x_b - x_a) (x) ghat_ab] L_a^T with ghat_ab = V_b w_ab, in the
-    // arithmetic of ReferenceGradients::plain_gradient (so affine motions give F exactly); the self
-    // term vanishes.
-    Mat A = Mat::Zero();
-    const Point xa = xc[a];
-    for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
-      const std::int32_t b = index[k];
-      const Point ghat = V[b] * Eigen::Map<const GVec<dim>>(w + dim * k).template cast<double>();
-      A.noalias() += (xc[b] - xa) * ghat.transpose();
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad)
+  {
+#pragma omp for schedule(static)
+    for (std::size_t a = 0; a < n; ++a) y[a].template head<dim>() = V[a] * (x[a] - X[a]);
+    // (implicit barrier: row a reads y_b of every neighbour)
+#pragma omp for schedule(static)
+    for (std::size_t a = 0; a < n; ++a) {
+      // Eq. (16), F_a = sum_b x_b (x) g_b(X_a), written with the displacement u = x - X and the
+      // plain gradients ghat_ab = V_b w_ab (corrected_gradient.h):
+      //   F_a = I + [ sum_b (u_b - u_a) (x) ghat_ab ] L_a^T
+      //       = I + [ sum_b (V_b u_b) (x) w_ab - u_a (x) s_a ] L_a^T,
+      // using sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4, to rounding: L_a was built from the
+      // stored w) and s_a = sum_b ghat_ab. Per pair this is dim packet FMAs on the padded column
+      // y_b = V_b u_b; the self term has w_aa = 0. Affine motions still give F exactly, and the
+      // round-off scales with |u| instead of |x|.
+      const PaddedMat A = row_gather<PaddedMat>(offset[a], offset[a + 1], index, w, y);
+      const Mat Fa = Mat::Identity() + (A.template topRows<dim>() - (x[a] - X[a]) * grad_.self_sum[a].transpose()) *
+                                           grad_.correction[a].transpose();
+      F[a] = Fa;
+      const Mat3 F3 = materials::embed_plane_strain<dim>(Fa);
+      materials::StressResponse r;
+      if constexpr (Law::has_history)
+        r = law_.evaluate(F3, history_[a], history_new_[a]);
+      else {
+        History h;
+        r = law_.evaluate(F3, h, h);
+      }
+      set_stress(a, materials::restrict_plane_strain<dim>(r.P));  // Eq. (18)
+      if constexpr (with_energy) energy += V[a] * r.energy_density;
+      dissipation += V[a] * r.dissipation_density;
+      if (!(F3.determinant() > 0.0) || !std::isfinite(r.P.trace())) bad = std::max<std::int64_t>(bad, a);
     }
-    const Mat Fa = A * grad_.correction[a].transpose();
-    F[a] = Fa;
-    const Mat3 F3 = materials::embed_plane_strain<dim>(Fa);
-    materials::StressResponse r;
-    if constexpr (Law::has_history)
-      r = law_.evaluate(F3, history_[a], history_new_[a]);
-    else {
-      History h;
-      r = law_.evaluate(F3, h, h);
-    }
-    P[a] = materials::restrict_plane_strain<dim>(r.P);  // Eq. (18)
-    const double Va = V[a];
-    Q[a] = Va * P[a] * grad_.correction[a];
-    energy += Va * r.energy_density;
-    dissipation += Va * r.dissipation_density;
-    if (!(F3.determinant() > 0.0) || !std::isfinite(r.energy_density)) bad = std::max<std::int64_t>(bad, a);
   }
   bad_particle_ = bad;
   if constexpr (Law::has_history)
@@ -115,7 +156,22 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
       std::swap(history_, history_new_);
       plastic_dissipation_ += dissipation;
     }
-  strain_energy_ = energy;
+  return energy;
+}
+
+template <int dim, class Law>
+double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
+{
+  return deformation_and_stress_pass<true>(commit);
+}
+
+template <int dim, class Law>
+double TotalLagrangianSolid<dim, Law>::strain_energy() const
+{
+  const std::size_t n = x.size();
+  double energy = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : energy)
+  for (std::size_t a = 0; a < n; ++a) energy += nodes_.volume[a] * committed_response(a).energy_density;
   return energy;
 }
 
@@ -127,16 +183,16 @@ void TotalLagrangianSolid<dim, Law>::accelerations()
   const GradientScalar* w = grad_.kernel_gradient.data();
   const std::int64_t* offset = rows.offset.data();
   const std::int32_t* index = rows.index.data();
-  const Mat* Qc = Q.data();
+  const PaddedMat* Qc = Q.data();
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) {
     // Eq. (17): T_a = -V_a [P_a L_a s_a + sum_b P_b L_b ghat_ab] with ghat_ab = V_b w_ab, i.e.
-    // -T_a = Q_a s_a + V_a sum_b Q_b w_ab with Q_b = V_b P_b L_b, gathered over row a. (Momentum:
-    // the pair terms V_a V_b Q_b w_ab and V_b V_a Q_a w_ba cancel since w_ba = -w_ab exactly.)
-    Point S = Point::Zero();
-    for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k)
-      S.noalias() += Qc[index[k]] * Eigen::Map<const GVec<dim>>(w + dim * k).template cast<double>();
-    const Point minus_T = Qc[a] * grad_.self_sum[a] + nodes_.volume[a] * S;
+    // -T_a = Q_a s_a + V_a sum_b Q_b w_ab with Q_b = V_b P_b L_b, gathered over row a: dim packet
+    // FMAs per pair on the padded columns of Q_b. (Momentum: the pair terms V_a V_b Q_b w_ab and
+    // V_b V_a Q_a w_ba cancel since w_ba = -w_ab exactly.)
+    const PaddedVec S = row_gather<PaddedVec>(offset[a], offset[a + 1], index, w, Qc);
+    const Point minus_T =
+        Qc[a].template topRows<dim>() * grad_.self_sum[a] + nodes_.volume[a] * S.template head<dim>();
     acc[a] = minus_T / mass[a];  // a = -T_a / m_a
   }
   if (hourglass_) hourglass_->add_accelerations(nodes_.X, grad_.rows, x, F, mass, acc);  // sph/hourglass.h
@@ -161,7 +217,7 @@ void TotalLagrangianSolid<dim, Law>::step(double dt)
     x[a] += dt * v[a];      // Eq. (12), x^{n+1}
   }
   if (wall_) wall_->enforce(x, v);  // sph/rigid_wall.h: no particle ends below the plane
-  deformation_and_stress(true);
+  deformation_and_stress_pass<false>(true);  // the energy is evaluated at output times only
   accelerations();
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) v[a] += half * acc[a];  // v^{n+1}, for diagnostics
@@ -191,21 +247,22 @@ void TotalLagrangianSolid<dim, Law>::check_state(long step, double time) const
 }
 
 template <int dim, class Law>
+materials::StressResponse TotalLagrangianSolid<dim, Law>::committed_response(std::size_t a) const
+{
+  const Mat3 F3 = materials::embed_plane_strain<dim>(F[a]);
+  History tmp;  // re-evaluation from the committed state reproduces the committed stress and energy
+  if constexpr (Law::has_history)
+    return law_.evaluate(F3, history_[a], tmp);
+  else
+    return law_.evaluate(F3, tmp, tmp);
+}
+
+template <int dim, class Law>
 std::vector<Mat3> TotalLagrangianSolid<dim, Law>::cauchy_stress() const
 {
   std::vector<Mat3> s(x.size());
-  for (std::size_t a = 0; a < x.size(); ++a) {
-    const Mat3 F3 = materials::embed_plane_strain<dim>(F[a]);
-    materials::StressResponse r;
-    if constexpr (Law::has_history) {
-      History tmp;  // re-evaluation from the committed state reproduces the committed stress
-      r = law_.evaluate(F3, history_[a], tmp);
-    } else {
-      History h;
-      r = law_.evaluate(F3, h, h);
-    }
-    s[a] = materials::cauchy_from_piola(r.P, F3);
-  }
+  for (std::size_t a = 0; a < x.size(); ++a)
+    s[a] = materials::cauchy_from_piola(committed_response(a).P, materials::embed_plane_strain<dim>(F[a]));
   return s;
 }
 
@@ -239,7 +296,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   check_state(0, 0.0);
   accelerations();
   auto write = [&](long step, double t) {
-    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy_, plastic_dissipation_);
+    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), plastic_dissipation_);
     const auto F3 = deformation_gradient3();
     const auto sigma = cauchy_stress();
     std::vector<double> eps;

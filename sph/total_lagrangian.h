@@ -36,14 +36,27 @@ class TotalLagrangianSolid {
   using Point = Eigen::Matrix<double, dim, 1>;
   using Mat = Eigen::Matrix<double, dim, dim>;
   using History = typename Law::History;
+  /// The two neighbour passes work on columns padded to the SIMD width (4 doubles in 3-D, one
+  /// AVX register; 2 in 2-D): the per-pair update of Eqs. (16)-(17) is then dim packet FMAs.
+  static constexpr int padded_dim = dim == 3 ? 4 : dim;
+  using PaddedVec = Eigen::Matrix<double, padded_dim, 1>;
+  using PaddedMat = Eigen::Matrix<double, padded_dim, dim>;  ///< rows dim..padded_dim-1 are zero
 
   TotalLagrangianSolid(const Scene& scene, const NodeSet<dim>& nodes, Law law);
 
   /// F_a (Eq. 16) and P_a (Eq. 18) at every particle from the current positions; returns the
   /// strain energy sum_a V_a W(F_a). Commits the material history when `commit`.
   double deformation_and_stress(bool commit);
+  /// sum_a V_a W(F_a) of the current F and committed history (what deformation_and_stress returns).
+  double strain_energy() const;
   /// a_a = (-T_a + m_a g) / m_a with T_a from Eq. (17); zero on fixed nodes.
   void accelerations();
+  /// Sets P_a and the corrected stress Q_a = V_a P_a L_a that accelerations() gathers.
+  void set_stress(std::size_t a, const Mat& Pa)
+  {
+    P[a] = Pa;
+    Q[a].template topRows<dim>() = nodes_.volume[a] * Pa * grad_.correction[a];  // padding rows stay 0
+  }
   /// One leap-frog step (kick-drift-kick) of size dt.
   void step(double dt);
   /// Step k to time t: step(dt), then the runaway check (throws InstabilityError naming step,
@@ -67,7 +80,7 @@ class TotalLagrangianSolid {
   // State, structure of arrays in node order.
   std::vector<Point> x, v, acc;
   std::vector<Mat> F, P;
-  std::vector<Mat> Q;  ///< V_a P_a L_a, the corrected stress of Eq. (17) times the volume
+  std::vector<PaddedMat> Q;  ///< V_a P_a L_a, the corrected stress of Eq. (17) times the volume (padded)
   std::vector<double> mass;
   const ReferenceGradients<dim>& gradients() const { return grad_; }
   const NodeSet<dim>& nodes() const { return nodes_; }
@@ -78,6 +91,12 @@ class TotalLagrangianSolid {
 
  private:
   void check_state(long step, double time) const;
+  /// The law at particle a from the current F and the committed history.
+  materials::StressResponse committed_response(std::size_t a) const;
+  /// The F + stress pass; the strain energy (a log per particle) only `with_energy`: a step
+  /// between output times does not need it (the plastic dissipation is accumulated every step).
+  template <bool with_energy>
+  double deformation_and_stress_pass(bool commit);
 
   const Scene& scene_;
   const NodeSet<dim>& nodes_;
@@ -88,10 +107,10 @@ class TotalLagrangianSolid {
   bool any_fixed_ = false;
   bool gravity_ = false;
   Point g_ = Point::Zero();
+  std::vector<PaddedVec> weighted_displacement_;  ///< V_b (x_b - X_b), padded (Eq. 16 gather)
   std::vector<History> history_, history_new_;
   std::vector<double> energy_density_;
   double plastic_dissipation_ = 0.0;
-  double strain_energy_ = 0.0;
   double dt_ = 0.0, wave_speed_ = 0.0;
   std::int64_t bad_particle_ = -1;
   std::vector<std::string> passes_;

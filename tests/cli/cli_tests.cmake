@@ -33,7 +33,12 @@ sphfem_cli_test(fluid_fem_solver 2 "fluid scenes .* run with the SPH solver only
 sphfem_cli_test(fluid_rejects_solid_key 2 "unknown key \"material\\.shear_modulus\"" run ${FLUIDS}/dam_break_2d/case.toml --set material.shear_modulus=1e6)
 sphfem_cli_test(describe_fluid 0 "fluid\\.mach +0\\.1 +- +Mach number" describe ${FLUIDS}/dam_break_2d/case.toml)
 sphfem_cli_test(solid_rejects_fluid_key 2 "unknown key \"fluid\\.density\"" run ${OC} --set fluid.density=1000)
+# sphfem bench times the fluid solver on the dam break and derives its memory per fluid particle (issue 7).
+sphfem_cli_test(bench_fluid 0 "fluid: peak memory per fluid particle \\(from the two sizes, 1 threads\\): -?[0-9]+ bytes"
+                bench --solvers fluid --fluid-case ${FLUIDS}/dam_break_cylinder/case.toml --fluid-spacings 0.06,0.05 --threads 1 --steps 3 --repeat 2 --out bench_fluid)
 endif()
+sphfem_cli_test(bench_sph 0 "sph +0\\.12 +[0-9]+ +[0-9]+ +1 +[0-9.]+ +particle-step.*sph: peak memory per particle"
+                bench --solvers sph --case ${OC} --spacings 0.16,0.12 --threads 1 --steps 3 --repeat 2 --out bench_sph)
 
 # Solids: every case smoke-tested for a few steps (style.md), on both solvers where deal.II is built.
 set(TB ${PROJECT_SOURCE_DIR}/cases/taylor_bar/case.toml)

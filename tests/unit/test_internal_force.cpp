@@ -23,7 +23,7 @@ void check_against_eq17(const std::string& correction)
   for (std::size_t a = 0; a < nodes.size(); ++a) {
     for (int i = 0; i < dim; ++i)
       for (int j = 0; j < dim; ++j) solid.P[a](i, j) = u(rng);
-    solid.Q[a] = nodes.volume[a] * solid.P[a] * rg.correction[a];  // as deformation_and_stress sets it
+    solid.set_stress(a, solid.P[a]);  // P_a and Q_a = V_a P_a L_a, as deformation_and_stress sets them
   }
   solid.accelerations();
   double worst = 0.0, scale = 0.0;
