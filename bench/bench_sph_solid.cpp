@@ -90,7 +90,7 @@ static void BM_ReferenceGradients(benchmark::State& state)
   for (auto _ : state) {
     auto rg = sph::compute_reference_gradients<3>(nodes.X, nodes.volume, kernel, true);
     mean = rg.rows.mean_row_size();
-    benchmark::DoNotOptimize(rg.kernel_gradient.data());
+    benchmark::DoNotOptimize(rg.kernel_factor.data());
   }
   set_counters(state, nodes.size(), mean);
 }

@@ -19,25 +19,23 @@ ReferenceGradients<dim> compute_reference_gradients(const std::vector<Eigen::Mat
   rg.rows = find_neighbours<dim>(X, kernel.support());
   const auto& rows = rg.rows;
   const std::size_t n = X.size();
-  rg.kernel_gradient.assign(dim * rows.index.size(), GradientScalar(0));
+  rg.kernel_factor.assign(rows.index.size(), GradientScalar(0));
   rg.volume = V;
   rg.correction.assign(n, Mat::Identity());
   rg.self_sum.assign(n, Vec::Zero());
 
-  // Pass 1: w_ab = grad W(X_a - X_b), rounded to the storage precision (exactly antisymmetric:
-  // the same |X_a - X_b|, the negated difference, and rounding commutes with negation).
+  // Pass 1: f_ab = (1/r dW/dr)(|X_a - X_b|), rounded to the storage precision (f_ba = f_ab exactly:
+  // |X_b - X_a| is computed from the negated difference, whose square is the same).
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a)
     for (std::int64_t k = rows.offset[a]; k < rows.offset[a + 1]; ++k) {
       const std::int32_t b = rows.index[k];
       if (b == static_cast<std::int32_t>(a)) continue;
-      const Vec dX = X[a] - X[b];
-      Eigen::Map<Eigen::Matrix<GradientScalar, dim, 1>>(&rg.kernel_gradient[dim * k]) =
-          (kernel.gradient_factor(dX.norm()) * dX).template cast<GradientScalar>();
+      rg.kernel_factor[k] = static_cast<GradientScalar>(kernel.gradient_factor((X[a] - X[b]).norm()));
     }
-  // Pass 2: M_a and s_a from exactly the values the step will read. (A separate loop on purpose: in
+  // Pass 2: M_a and s_a from exactly the values the step will use. (A separate loop on purpose: in
   // one loop GCC 12's SLP vectoriser reused the unrounded doubles for M_a and s_a, leaving L_a
-  // inconsistent with the stored gradients by 1e-8.)
+  // inconsistent with the stored factors by 1e-8.)
   std::int64_t bad = -1;
 #pragma omp parallel for schedule(static) reduction(max : bad)
   for (std::size_t a = 0; a < n; ++a) {
@@ -47,7 +45,7 @@ ReferenceGradients<dim> compute_reference_gradients(const std::vector<Eigen::Mat
       const std::int32_t b = rows.index[k];
       if (b == static_cast<std::int32_t>(a)) continue;
       const Vec dX = X[a] - X[b];
-      const Vec gw = rg.plain_gradient(k);  // V_b grad W_b(X_a)
+      const Vec gw = rg.plain_gradient(a, k, X);  // V_b grad W_b(X_a)
       M -= dX * gw.transpose();      // (X_b - X_a) (x) V_b grad W_b(X_a)
       s += gw;
     }

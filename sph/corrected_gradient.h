@@ -8,16 +8,18 @@
 // sum_b g_b = 0 and sum_b X_b (x) g_b = I (the form of L is settled by the linear-field test in
 // tests/unit/test_corrected_gradient.cpp). Correction "none" sets L_a = I.
 //
-// Stored form (the memory/recompute trade-off of issue 7): per pair the plain gradient ghat_ab
-// (dim doubles), per particle L_a and s_a. Eq. (16) and Eq. (17) become row gathers with the
-// correction applied once per particle instead of once per pair:
-//   F_a = [ sum_{b != a} (x_b - x_a) (x) ghat_ab ] L_a^T,                                  (16)
-//   T_a = sum_b V_b P_b g_a(X_b) = -V_a [ Q_a s_a + sum_{b != a} Q_b ghat_ab ],             (17)
-// with Q_b = P_b L_b, using g_a(X_b) = L_b ghat_ba, ghat_ba = V_a w'(r) (X_b - X_a) for b != a
-// and g_a(X_a) = -L_a s_a (w' = 1/r dW/dr, so V_b V_a w' = V_a w_ab).
-// 28 bytes per pair in 3-D (index + ghat) instead of 52 for the two corrected gradients g_b(X_a)
-// and g_a(X_b); storing only the scalar w_ab (12 bytes) and regathering X_b costs more time than
-// the bandwidth it saves (bench/, issue 7 note).
+// Stored form (the memory/recompute trade-off of issue 7): per pair only the scalar kernel factor
+// f_ab = (1/r dW/dr)(|X_a - X_b|) in single precision (4 bytes, with the 4-byte index 8 bytes per
+// pair), per particle L_a and s_a. The pair gradient is recomputed where it is used,
+// w_ab = f_ab (X_a - X_b) (two packet operations on padded positions), and Eq. (16) and Eq. (17)
+// become row gathers with the correction applied once per particle instead of once per pair:
+//   F_a = [ sum_{b != a} (x_b - x_a) (x) ghat_ab ] L_a^T,      ghat_ab = V_b w_ab,            (16)
+//   T_a = sum_b V_b P_b g_a(X_b) = -V_a [ Q_a s_a + sum_{b != a} Q_b w_ab ],  Q_b = V_b P_b L_b, (17)
+// using g_a(X_b) = L_b ghat_ba, ghat_ba = V_a w_ba = -V_a w_ab for b != a and g_a(X_a) = -L_a s_a.
+// Storing both corrected gradients g_b(X_a) and g_a(X_b) in double would take 52 bytes per pair
+// (4 kB per particle at 75 neighbours); the plain gradient as dim floats 16 bytes. The two
+// neighbour passes stream the pair arrays once each per step and are bound by that stream at 27k
+// particles and more, so 8 bytes per pair is also the fastest (bench BM_TL_Step, issue 7 note).
 #pragma once
 
 #include <vector>
@@ -29,7 +31,7 @@
 
 namespace sphfem::sph {
 
-/// Storage precision of the per-pair reference kernel gradients (ReferenceGradients::kernel_gradient).
+/// Storage precision of the per-pair reference kernel factor (ReferenceGradients::kernel_factor).
 using GradientScalar = float;
 
 template <int dim>
@@ -38,15 +40,14 @@ struct ReferenceGradients {
   using Mat = Eigen::Matrix<double, dim, dim>;
 
   NeighbourRows rows;                ///< fixed reference neighbour lists (self included, sorted)
-  /// dim per pair (a, b): w_ab = grad W(X_a - X_b) (0 for b = a) in single precision
-  /// (GradientScalar); the plain SPH gradient is ghat_ab = V_b w_ab. w is stored without the
-  /// volume so that w_ba = -w_ab holds exactly after rounding (the force pass relies on it for
-  /// momentum conservation, Eq. 17), and L_a, s_a are computed from the stored values, so linear
-  /// completeness sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4) holds to double rounding too.
-  /// The rounding perturbs the discretisation itself by 6e-8 relative, far below its truncation
-  /// error, and cuts the bytes the two neighbour passes stream per pair from 28 to 16 (with the
-  /// index): 30 % off the step at 27k particles (bench BM_TL_Step, issue 7).
-  std::vector<GradientScalar> kernel_gradient;
+  /// One per pair (a, b): f_ab = (1/r dW/dr)(|X_a - X_b|) in single precision (GradientScalar),
+  /// 0 for b = a. The kernel gradient is w_ab = f_ab (X_a - X_b), evaluated in double where it
+  /// is used (kernel_gradient()), so w_ba = -w_ab holds exactly (f_ba = f_ab is the same rounded
+  /// number; the force pass relies on it for momentum conservation, Eq. 17); L_a and s_a are
+  /// computed from the same values, so linear completeness
+  /// sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4) holds to double rounding too. The rounding
+  /// of f perturbs the discretisation itself by 6e-8 relative, far below its truncation error.
+  std::vector<GradientScalar> kernel_factor;
   std::vector<double> volume;        ///< V_b, the reference volumes the gradients were built with
   std::vector<Mat> correction;       ///< L_a = M_a^{-T} (Eq. 4; identity when uncorrected)
   std::vector<Vec> self_sum;         ///< s_a = sum_{b != a} ghat_ab (the self term is -s_a)
@@ -55,21 +56,26 @@ struct ReferenceGradients {
   Vec gradient(std::size_t a, std::int64_t k, const std::vector<Vec>& X) const
   {
     const std::int32_t b = rows.index[k];
-    const Vec ghat = (b == static_cast<std::int32_t>(a)) ? Vec(-self_sum[a]) : plain_gradient(k);
+    const Vec ghat = (b == static_cast<std::int32_t>(a)) ? Vec(-self_sum[a]) : plain_gradient(a, k, X);
     return correction[a] * ghat;
   }
 
-  /// ghat_ab = V_b w_ab of entry k (b = rows.index[k]), in double, as the step computes it.
-  Vec plain_gradient(std::int64_t k) const
+  /// w_ab = f_ab (X_a - X_b) of entry k of row a, in the arithmetic the step uses.
+  Vec kernel_gradient(std::size_t a, std::int64_t k, const std::vector<Vec>& X) const
   {
-    return volume[rows.index[k]] *
-           Eigen::Map<const Eigen::Matrix<GradientScalar, dim, 1>>(&kernel_gradient[dim * k]).template cast<double>();
+    return static_cast<double>(kernel_factor[k]) * (X[a] - X[rows.index[k]]);
+  }
+
+  /// ghat_ab = V_b w_ab of entry k of row a (b = rows.index[k]).
+  Vec plain_gradient(std::size_t a, std::int64_t k, const std::vector<Vec>& X) const
+  {
+    return volume[rows.index[k]] * kernel_gradient(a, k, X);
   }
 
   std::size_t bytes() const
   {
     return rows.offset.size() * sizeof(std::int64_t) + rows.index.size() * sizeof(std::int32_t) +
-           kernel_gradient.size() * sizeof(GradientScalar) + volume.size() * sizeof(double) +
+           kernel_factor.size() * sizeof(GradientScalar) + volume.size() * sizeof(double) +
            correction.size() * sizeof(Mat) +
            self_sum.size() * sizeof(Vec);
   }

@@ -19,25 +19,27 @@ using materials::Mat3;
 
 namespace {
 
-/// The inner loop of both neighbour passes, over the entries k in [begin, end) of one row:
+/// The inner loop of both neighbour passes, over the entries k in [begin, end) of row a:
 ///   Out = sum_k  y_{b_k} (x) w_k   (Eq. 16: y = V u padded, Out a padded dim x dim matrix), or
 ///   Out = sum_k  Q_{b_k} w_k       (Eq. 17: Q padded dim x dim, Out a padded vector),
-/// with w_k the dim stored kernel-gradient components of entry k and b_k = index[k]. Each update is
-/// dim packet FMAs. Four partial sums (entries k mod 4) keep 4 dim independent FMA chains in
-/// flight: with one chain the loop runs at the FMA latency (4 cycles a pair), 2.3x slower.
-template <class Out, class In>
-SPHFEM_ALWAYS_INLINE Out row_gather(std::int64_t begin, std::int64_t end, const std::int32_t* index, const GradientScalar* w,
-                      const In* in)
+/// with b_k = index[k] and the kernel gradient recomputed from the stored factor,
+/// w_k = f_k (X_a - X_b) (ReferenceGradients::kernel_gradient), on padded reference positions.
+/// Each entry is dim packet FMAs. Four partial sums (entries k mod 4) keep 4 dim independent FMA
+/// chains in flight: with one chain the loop runs at the FMA latency (4 cycles a pair), 2.3x slower.
+template <class Out, class In, class PaddedVec>
+SPHFEM_ALWAYS_INLINE Out row_gather(std::int64_t begin, std::int64_t end, const std::int32_t* index,
+                                    const GradientScalar* f, const PaddedVec* X, const PaddedVec& Xa, const In* in)
 {
   constexpr int dim = In::ColsAtCompileTime == 1 ? Out::ColsAtCompileTime : In::ColsAtCompileTime;
   auto add = [&](Out& acc, std::int64_t k) {
-    const In& v = in[index[k]];
-    const GradientScalar* wk = w + dim * k;
+    const std::int32_t b = index[k];
+    const PaddedVec w = static_cast<double>(f[k]) * (Xa - X[b]);  // w_ab, padding lanes 0
+    const In& v = in[b];
     for (int j = 0; j < dim; ++j) {
       if constexpr (In::ColsAtCompileTime == 1)
-        acc.col(j) += v * static_cast<double>(wk[j]);  // y_b (x) w_ab, column j
+        acc.col(j) += v * w[j];  // y_b (x) w_ab, column j
       else
-        acc += v.col(j) * static_cast<double>(wk[j]);  // Q_b w_ab
+        acc += v.col(j) * w[j];  // Q_b w_ab
     }
   };
   Out s0 = Out::Zero(), s1 = Out::Zero(), s2 = Out::Zero(), s3 = Out::Zero();
@@ -69,6 +71,8 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
   P.assign(n, Mat::Zero());
   Q.assign(n, PaddedMat::Zero());
   weighted_displacement_.assign(n, PaddedVec::Zero());
+  reference_position_.assign(n, PaddedVec::Zero());
+  for (std::size_t a = 0; a < n; ++a) reference_position_[a].template head<dim>() = nodes.X[a];
   energy_density_.assign(n, 0.0);
   mass.resize(n);
   for (std::size_t a = 0; a < n; ++a) mass[a] = scene.material.density * nodes.volume[a];
@@ -109,7 +113,8 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
 {
   const std::size_t n = x.size();
   const auto& rows = grad_.rows;
-  const GradientScalar* w = grad_.kernel_gradient.data();
+  const GradientScalar* f = grad_.kernel_factor.data();
+  const PaddedVec* Xp = reference_position_.data();
   const double* V = nodes_.volume.data();
   const std::int64_t* offset = rows.offset.data();
   const std::int32_t* index = rows.index.data();
@@ -129,10 +134,10 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
       //   F_a = I + [ sum_b (u_b - u_a) (x) ghat_ab ] L_a^T
       //       = I + [ sum_b (V_b u_b) (x) w_ab - u_a (x) s_a ] L_a^T,
       // using sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4, to rounding: L_a was built from the
-      // stored w) and s_a = sum_b ghat_ab. Per pair this is dim packet FMAs on the padded column
+      // stored factors) and s_a = sum_b ghat_ab. Per pair this is dim packet FMAs on the padded column
       // y_b = V_b u_b; the self term has w_aa = 0. Affine motions still give F exactly, and the
       // round-off scales with |u| instead of |x|.
-      const PaddedMat A = row_gather<PaddedMat>(offset[a], offset[a + 1], index, w, y);
+      const PaddedMat A = row_gather<PaddedMat>(offset[a], offset[a + 1], index, f, Xp, Xp[a], y);
       const Mat Fa = Mat::Identity() + (A.template topRows<dim>() - (x[a] - X[a]) * grad_.self_sum[a].transpose()) *
                                            grad_.correction[a].transpose();
       F[a] = Fa;
@@ -180,7 +185,8 @@ void TotalLagrangianSolid<dim, Law>::accelerations()
 {
   const std::size_t n = x.size();
   const auto& rows = grad_.rows;
-  const GradientScalar* w = grad_.kernel_gradient.data();
+  const GradientScalar* f = grad_.kernel_factor.data();
+  const PaddedVec* Xp = reference_position_.data();
   const std::int64_t* offset = rows.offset.data();
   const std::int32_t* index = rows.index.data();
   const PaddedMat* Qc = Q.data();
@@ -190,7 +196,7 @@ void TotalLagrangianSolid<dim, Law>::accelerations()
     // -T_a = Q_a s_a + V_a sum_b Q_b w_ab with Q_b = V_b P_b L_b, gathered over row a: dim packet
     // FMAs per pair on the padded columns of Q_b. (Momentum: the pair terms V_a V_b Q_b w_ab and
     // V_b V_a Q_a w_ba cancel since w_ba = -w_ab exactly.)
-    const PaddedVec S = row_gather<PaddedVec>(offset[a], offset[a + 1], index, w, Qc);
+    const PaddedVec S = row_gather<PaddedVec>(offset[a], offset[a + 1], index, f, Xp, Xp[a], Qc);
     const Point minus_T =
         Qc[a].template topRows<dim>() * grad_.self_sum[a] + nodes_.volume[a] * S.template head<dim>();
     acc[a] = minus_T / mass[a];  // a = -T_a / m_a

@@ -108,6 +108,7 @@ class TotalLagrangianSolid {
   bool gravity_ = false;
   Point g_ = Point::Zero();
   std::vector<PaddedVec> weighted_displacement_;  ///< V_b (x_b - X_b), padded (Eq. 16 gather)
+  std::vector<PaddedVec> reference_position_;     ///< X_b padded (w_ab = f_ab (X_a - X_b))
   std::vector<History> history_, history_new_;
   std::vector<double> energy_density_;
   double plastic_dissipation_ = 0.0;
