@@ -42,6 +42,12 @@ SolidRecorder<dim>::SolidRecorder(const std::string& out_dir, const std::string&
       history_(out_dir + "/" + solver + "/history.csv", history_columns(dim)),
       series_(out_dir + "/" + solver + "/frames", solver)
 {
+  // Floor of the energy-error scale: a body at rest without load has E = 0 exactly, and round-off
+  // must not read as a 100 % departure. 1e-12 of M c^2 (the body moving at the P-wave speed).
+  double M = 0.0;
+  for (double m : mass) M += m;
+  const auto& mat = scene.material;
+  e_floor_ = 1e-12 * M * (mat.bulk_modulus + 4.0 / 3.0 * mat.shear_modulus) / mat.density;
   cells_flat_.reserve(nodes.cells.size() * NodeSet<dim>::nodes_per_cell);
   for (const auto& c : nodes.cells) cells_flat_.insert(cells_flat_.end(), c.begin(), c.end());
   if (scene.geometry.shape == "box") {
@@ -82,7 +88,7 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame)
   momentum_drift_ = std::max(momentum_drift_, (p - p0_).norm() / p_scale_);
   angular_drift_ = std::max(angular_drift_, (L - L0_).norm() / L_scale_);
   max_abs_energy_dev_ = std::max(max_abs_energy_dev_, std::abs(E - e0_));
-  const double e_scale = std::max({std::abs(e0_), k_max_, 1e-300});
+  const double e_scale = std::max({std::abs(e0_), k_max_, e_floor_, 1e-300});
   energy_error_ = max_abs_energy_dev_ / e_scale;
   last_energy_ = E;
   last_kinetic_ = K;

@@ -102,6 +102,7 @@ class SolidRecorder {
   bool first_ = true;
   Eigen::Vector3d p0_, L0_;
   double p_scale_ = 0.0, L_scale_ = 0.0, e0_ = 0.0, k_max_ = 0.0;
+  double e_floor_ = 0.0;  ///< smallest energy scale: 1e-12 M c^2 (see the constructor)
   double momentum_drift_ = 0.0, angular_drift_ = 0.0, energy_error_ = 0.0, last_energy_ = 0.0, last_kinetic_ = 0.0;
   double max_abs_energy_dev_ = 0.0;
   double k0_ = 0.0, axis_x_ = 0.0, axis_z_ = 0.0;

@@ -69,11 +69,17 @@ void FluidRecorder<dim>::record(bool frame)
     p_scale_ = pscale > 0.0 ? pscale : 1.0;
     e0_ = E;
     g0_ = G;
+    // Floor of the energy-error scale: fluid at rest without gravity has E = 0 exactly, and
+    // round-off must not read as a 100 % departure. 1e-12 of M c0^2 (the fluid at the sound speed).
+    double M = 0.0;
+    for (std::size_t a = 0; a < nf; ++a) M += s.mass[a];
+    const double c0 = s.equation_of_state().sound_speed();
+    e_floor_ = 1e-12 * M * c0 * c0;
   }
   k_max_ = std::max(k_max_, K);
   g_dev_max_ = std::max(g_dev_max_, std::abs(G - g0_));
   max_dev_ = std::max(max_dev_, std::abs(E - e0_));
-  energy_error_ = max_dev_ / std::max({std::abs(e0_), k_max_, g_dev_max_, 1e-300});
+  energy_error_ = max_dev_ / std::max({std::abs(e0_), k_max_, g_dev_max_, e_floor_, 1e-300});
   momentum_drift_ = std::max(momentum_drift_, (p - p0_).norm() / p_scale_);
   last_energy_ = E;
   last_kinetic_ = K;

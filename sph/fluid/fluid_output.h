@@ -57,6 +57,7 @@ class FluidRecorder {
   bool first_ = true;
   Eigen::Vector3d p0_ = Eigen::Vector3d::Zero();
   double p_scale_ = 1.0, e0_ = 0.0, g0_ = 0.0, k_max_ = 0.0, g_dev_max_ = 0.0, max_dev_ = 0.0;
+  double e_floor_ = 0.0;  ///< smallest energy scale, 1e-12 M c0^2 (see record())
   double momentum_drift_ = 0.0, energy_error_ = 0.0, last_energy_ = 0.0, last_kinetic_ = 0.0;
   double max_density_ratio_ = 0.0;
   std::size_t max_outside_ = 0;

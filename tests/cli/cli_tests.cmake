@@ -33,6 +33,9 @@ sphfem_cli_test(fluid_fem_solver 2 "fluid scenes .* run with the SPH solver only
 sphfem_cli_test(fluid_rejects_solid_key 2 "unknown key \"material\\.shear_modulus\"" run ${FLUIDS}/dam_break_2d/case.toml --set material.shear_modulus=1e6)
 sphfem_cli_test(describe_fluid 0 "fluid\\.mach +0\\.1 +- +Mach number" describe ${FLUIDS}/dam_break_2d/case.toml)
 sphfem_cli_test(solid_rejects_fluid_key 2 "unknown key \"fluid\\.density\"" run ${OC} --set fluid.density=1000)
+# A fluid at rest without gravity has zero energy: round-off is not a blow-up (runaway detection).
+sphfem_cli_test(fluid_at_rest_is_stable 0 "sph: completed.*energy error [0-9.]+e-(1[0-9]|[2-9][0-9])"
+                run ${CMAKE_CURRENT_SOURCE_DIR}/cli/good_cases/fluid_block_at_rest.toml --out rest)
 # sphfem bench times the fluid solver on the dam break and derives its memory per fluid particle (issue 7).
 sphfem_cli_test(bench_fluid 0 "fluid: peak memory per fluid particle \\(from the two sizes, 1 threads\\): -?[0-9]+ bytes"
                 bench --solvers fluid --fluid-case ${FLUIDS}/dam_break_cylinder/case.toml --fluid-spacings 0.06,0.05 --threads 1 --steps 3 --repeat 2 --out bench_fluid)
