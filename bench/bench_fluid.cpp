@@ -1,6 +1,7 @@
-// Micro-benchmarks of the weakly compressible SPH fluid (issue 6): cost of a whole leap-frog step
+// Micro-benchmarks of the weakly compressible SPH fluid (issues 6, 7): cost of a whole leap-frog step
 // (FluidSolver::step: kick-drift, neighbour list, density, pressure, walls, forces, kick) in
-// nanoseconds per particle-step, with the neighbour search included.
+// nanoseconds per particle-step, with the neighbour search included; the force passes alone
+// (FluidSolver::compute_forces); the neighbour search alone.
 //  - skin 0: the cell-list search runs every step (upper bound of the step cost);
 //  - skin 0.1 (the default): Verlet rows rebuilt after a half-skin move, the search amortised.
 // Scenes: the 3-D dam break past a cylinder (cases/dam_break_cylinder, spacing 0.025 m here, the
@@ -98,6 +99,33 @@ static void BM_FluidStep_PeriodicBox(benchmark::State& state, double viscosity, 
 BENCHMARK_CAPTURE(BM_FluidStep_PeriodicBox, inviscid_search_every_step, 0.0, 0.0)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_FluidStep_PeriodicBox, inviscid_verlet_skin_0.1, 0.0, 0.1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_FluidStep_PeriodicBox, viscous_verlet_skin_0.1, 1.0, 0.1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The force passes alone (density, pressure, walls, forces; no search, no time integration) on
+// the rows of the last build: what a step costs besides the kick-drift and the neighbour list.
+template <class MakeScene>
+void run_force_passes(benchmark::State& state, MakeScene&& make)
+{
+  const Scene scene = make();
+  sph::fluid::FluidSolver<3> s(scene);
+  const double dt = s.time_step();
+  for (int k = 0; k < 20; ++k) s.step(dt);
+  for (auto _ : state) {
+    s.compute_forces();
+    benchmark::DoNotOptimize(s.acc.data());
+  }
+  set_fluid_counters(state, s);
+}
+static void BM_FluidForcePasses_DamBreakCylinder(benchmark::State& state)
+{
+  run_force_passes(state, [&] { return dam_break_cylinder(1e-3 * static_cast<double>(state.range(0)), 0.1); });
+}
+BENCHMARK(BM_FluidForcePasses_DamBreakCylinder)->Arg(25)->Unit(benchmark::kMillisecond)->UseRealTime();
+static void BM_FluidForcePasses_PeriodicBox(benchmark::State& state, double viscosity)
+{
+  run_force_passes(state, [&] { return periodic_box(viscosity, 0.1); });
+}
+BENCHMARK_CAPTURE(BM_FluidForcePasses_PeriodicBox, inviscid, 0.0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_FluidForcePasses_PeriodicBox, viscous, 1.0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The neighbour search alone (cell list + CSR rows), at the radius of the default skin.
 static void BM_FluidNeighbourList(benchmark::State& state)

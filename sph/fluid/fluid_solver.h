@@ -95,6 +95,10 @@ class FluidSolver {
   void initialise();
   /// One leap-frog step (kick-drift-kick) of size dt.
   void step(double dt);
+  /// The force passes of a step alone: density (Eq. 20), pressure (Eq. 34), walls, forces
+  /// (Eq. 24 or 25-27, viscosity Eqs. 29-33) at the current positions on the current neighbour
+  /// rows, no search (bench/bench_fluid.cpp).
+  void compute_forces() { (this->*compute_)(); }
   /// Runs to time.end (or max_steps), writing outputs under options.out_dir; returns the summary
   /// entry. Throws InstabilityError (last good output kept).
   nlohmann::json run(const RunOptions& options);
