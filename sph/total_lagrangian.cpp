@@ -134,9 +134,9 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
       //   F_a = I + [ sum_b (u_b - u_a) (x) ghat_ab ] L_a^T
       //       = I + [ sum_b (V_b u_b) (x) w_ab - u_a (x) s_a ] L_a^T,
       // using sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4, to rounding: L_a was built from the
-      // stored factors) and s_a = sum_b ghat_ab. Per pair this is dim packet FMAs on the padded column
-      // y_b = V_b u_b; the self term has w_aa = 0. Affine motions still give F exactly, and the
-      // round-off scales with |u| instead of |x|.
+      // stored factors) and s_a = sum_b ghat_ab. Per pair this is dim packet FMAs on the padded
+      // column y_b = V_b u_b; the self term has w_aa = 0. Affine motions still give F exactly, and
+      // the round-off scales with |u| instead of |x|.
       const PaddedMat A = row_gather<PaddedMat>(offset[a], offset[a + 1], index, f, Xp, Xp[a], y);
       const Mat Fa = Mat::Identity() + (A.template topRows<dim>() - (x[a] - X[a]) * grad_.self_sum[a].transpose()) *
                                            grad_.correction[a].transpose();
@@ -152,7 +152,8 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
       set_stress(a, materials::restrict_plane_strain<dim>(r.P));  // Eq. (18)
       if constexpr (with_energy) energy += V[a] * r.energy_density;
       dissipation += V[a] * r.dissipation_density;
-      if (!(F3.determinant() > 0.0) || !std::isfinite(r.P.trace())) bad = std::max<std::int64_t>(bad, a);
+      // Both laws return a NaN stress for det F <= 0 or a non-finite F.
+      if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
     }
   }
   bad_particle_ = bad;

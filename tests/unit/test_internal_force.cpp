@@ -2,6 +2,7 @@
 // materialised corrected gradients, T_a = sum_b V_b P_b g_a(X_b), for arbitrary stresses.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "common/test_scenes.h"
@@ -44,3 +45,34 @@ void check_against_eq17(const std::string& correction)
 TEST(InternalForce, GatherEqualsEq17Corrected3D) { check_against_eq17<3>("corrected"); }
 TEST(InternalForce, GatherEqualsEq17Corrected2D) { check_against_eq17<2>("corrected"); }
 TEST(InternalForce, GatherEqualsEq17Plain3D) { check_against_eq17<3>("none"); }
+
+// Runaway detection (issue 7): a particle whose neighbourhood is inverted stops the step with an
+// InstabilityError naming the step, the time, the particle and det F <= 0; a NaN position names a
+// non-finite F.
+template <int dim>
+void check_inverted_particle_is_named(double value)
+{
+  const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(dim, 0.05));
+  const NodeSet<dim> nodes = build_node_set<dim>(scene);
+  sph::TotalLagrangianSolid<dim, materials::NeoHookean> solid(
+      scene, nodes, materials::NeoHookean(scene.material.shear_modulus, scene.material.bulk_modulus));
+  const std::size_t victim = nodes.size() / 2;
+  for (std::size_t a = 0; a < nodes.size(); ++a) solid.x[a] = nodes.X[a];
+  // Mirror the body in the plane x = X_victim: det F = -1 at every particle.
+  if (std::isnan(value))
+    solid.x[victim][0] = value;
+  else
+    for (std::size_t a = 0; a < nodes.size(); ++a) solid.x[a][0] = 2.0 * nodes.X[victim][0] - nodes.X[a][0];
+  try {
+    solid.advance(7, 0.25, 0.0);
+    FAIL() << "no InstabilityError";
+  } catch (const InstabilityError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("unstable at step 7 (t = 2.500000e-01 s): particle "), std::string::npos) << msg;
+    EXPECT_NE(msg.find(std::isnan(value) ? "a non-finite F" : "det F <= 0"), std::string::npos) << msg;
+  }
+}
+
+TEST(RunawayDetection, InvertedParticleIsNamed3D) { check_inverted_particle_is_named<3>(0.0); }
+TEST(RunawayDetection, InvertedParticleIsNamed2D) { check_inverted_particle_is_named<2>(0.0); }
+TEST(RunawayDetection, NonFinitePositionIsNamed3D) { check_inverted_particle_is_named<3>(std::nan("")); }
