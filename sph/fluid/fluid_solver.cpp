@@ -403,7 +403,7 @@ void FluidSolver<dim>::compute_impl()
     const double* de = rho.data();
     double g[dim];
     for (int d = 0; d < dim; ++d) g[d] = g_[d];
-#pragma omp parallel for schedule(static) reduction(+ : wall_energy)
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : wall_energy)
     for (std::size_t a = nf; a < n; ++a) {
       if (offset[a + 1] == offset[a]) continue;  // no fluid neighbour: the row is empty
       double xa[dim];

@@ -226,11 +226,28 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   const int threads = omp_get_max_threads();
   if (static_cast<int>(buffers_.size()) < threads) buffers_.resize(threads);
   buffers_[0].swap(rows_.index);  // reuse the old list's storage for the first range
+  // Ranges of equal work, not of equal length: the fluid rows come first and boundary particles
+  // away from the fluid cost nothing, so equal lengths left one thread with every fluid row (2
+  // threads, 3-D dam break: 61 % parallel efficiency of the force passes' list build).
+  std::vector<std::size_t> split(threads + 1, n);
+  split[0] = 0;
+  {
+    auto busy = [&](std::size_t i) { return i < n_partners || !any_boundary || near_[point_cell_[i]]; };
+    std::size_t work = 0;
+    for (std::size_t i = 0; i < n; ++i) work += busy(i);
+    std::size_t done = 0;
+    int t = 1;
+    for (std::size_t i = 0; i < n && t < threads; ++i) {
+      while (t < threads && done >= work * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads))
+        split[t++] = i;
+      done += busy(i);
+    }
+  }
   std::vector<std::size_t> first(threads + 1, n);
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    const std::size_t begin = n * t / nt, end = n * (t + 1) / nt;
+    const std::size_t begin = nt == threads ? split[t] : n * t / nt, end = nt == threads ? split[t + 1] : n * (t + 1) / nt;
     first[t] = begin;
     auto& buf = buffers_[t];
     buf.clear();
