@@ -6,6 +6,8 @@
 #include <numeric>
 #include <random>
 
+#include <omp.h>
+
 #include "sph/fluid/neighbour_list.h"
 
 using namespace sphfem::sph;
@@ -104,6 +106,28 @@ TEST(FluidNeighbourList, BoundaryRowsOnlyNextToTheFluid)
     }
   }
   EXPECT_GT(empty, 100u);  // the right half of the boundary has no fluid neighbour
+}
+
+// The rows are split between threads by work (fluid rows, boundary rows next to the fluid); the
+// list must not depend on the split: 1, 2, 3 and 5 threads build the same rows, in the same order.
+TEST(FluidNeighbourList, SameRowsForAnyThreadCount)
+{
+  auto x = cloud<3>(3000, 1.0, 5);
+  for (std::size_t i = 0; i < 600; ++i) x[i][0] *= 0.3;  // "fluid" [0, 600) in a slab, boundary everywhere
+  PeriodicBox<3> box;
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  NeighbourList<3> one;
+  one.build(x, 0.12, box, 600);
+  for (int threads : {2, 3, 5}) {
+    omp_set_num_threads(threads);
+    NeighbourList<3> many;
+    many.build(x, 0.12, box, 600);
+    EXPECT_EQ(many.rows().offset, one.rows().offset) << threads << " threads";
+    EXPECT_EQ(many.rows().index, one.rows().index) << threads << " threads";
+  }
+  omp_set_num_threads(saved);
+  EXPECT_GT(one.rows().index.size(), 0u);
 }
 
 TEST(FluidNeighbourList, WrapAndMinimumImage)
