@@ -231,9 +231,10 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   // threads, 3-D dam break: 61 % parallel efficiency of the force passes' list build).
   std::vector<std::size_t> split(threads + 1, n);
   split[0] = 0;
+  std::size_t work_total = 0;  // rows to fill
   {
     auto busy = [&](std::size_t i) { return i < n_partners || !any_boundary || near_[point_cell_[i]]; };
-    std::size_t work = 0;
+    std::size_t& work = work_total;
     for (std::size_t i = 0; i < n; ++i) work += busy(i);
     std::size_t done = 0;
     int t = 1;
@@ -241,6 +242,30 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
       while (t < threads && done >= work * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads))
         split[t++] = i;
       done += busy(i);
+    }
+  }
+  // Room for the rows up front. A row is written into room for all its candidates and trimmed, so
+  // buffers left to grow double while both copies are touched: that set the process's peak memory
+  // (heaptrack, 3-D block at 2 threads: 1.5 lists of transient growth). The estimate is the last
+  // build's length, or at the first build the number density of the occupied cells times the ball
+  // of radius r_list; the first buffer receives the others' rows at the end, so it gets room for all.
+  {
+    std::size_t estimate = last_entries_;
+    if (estimate == 0) {
+      std::int64_t occupied = 0;
+      for (std::int64_t c = 0; c < total; ++c) occupied += cell_start_[c + 1] > cell_start_[c];
+      double cell_volume = 1.0;
+      for (int d = 0; d < dim; ++d) cell_volume *= cell[d];
+      constexpr double pi = 3.14159265358979323846;
+      const double ball = dim == 3 ? 4.0 / 3.0 * pi * r2 * r_list : pi * r2;
+      const double density = static_cast<double>(n) / (static_cast<double>(std::max<std::int64_t>(1, occupied)) * cell_volume);
+      estimate = static_cast<std::size_t>(density * ball * static_cast<double>(work_total));
+    }
+    const std::size_t margin = 4096;  // one row's candidates beyond the rows kept
+    estimate += estimate / 10 + margin;
+    for (int t = 0; t < threads; ++t) {
+      buffers_[t].clear();
+      buffers_[t].reserve(t == 0 ? estimate : estimate / static_cast<std::size_t>(threads) + margin);
     }
   }
   std::vector<std::size_t> first(threads + 1, n);
@@ -268,6 +293,7 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   for (int t = 1; t < threads; ++t)
     if (first[t] < n) buffers_[0].insert(buffers_[0].end(), buffers_[t].begin(), buffers_[t].end());
   rows_.index.swap(buffers_[0]);
+  last_entries_ = rows_.index.size();
 }
 
 template <int dim>
