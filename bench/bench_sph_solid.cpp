@@ -153,7 +153,7 @@ static void BM_TL_CorePassesOnly(benchmark::State& state)
         solid.v[a] += half * solid.acc[a];
         solid.x[a] += dt * solid.v[a];
       }
-      solid.deformation_and_stress(true);
+      solid.deformation_and_stress(true, /*with_energy=*/false);  // as step() between outputs
       solid.accelerations();
 #pragma omp parallel for schedule(static)
       for (std::size_t a = 0; a < n; ++a) solid.v[a] += half * solid.acc[a];

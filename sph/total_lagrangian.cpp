@@ -166,9 +166,9 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
 }
 
 template <int dim, class Law>
-double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit)
+double TotalLagrangianSolid<dim, Law>::deformation_and_stress(bool commit, bool with_energy)
 {
-  return deformation_and_stress_pass<true>(commit);
+  return with_energy ? deformation_and_stress_pass<true>(commit) : deformation_and_stress_pass<false>(commit);
 }
 
 template <int dim, class Law>
@@ -224,7 +224,7 @@ void TotalLagrangianSolid<dim, Law>::step(double dt)
     x[a] += dt * v[a];      // Eq. (12), x^{n+1}
   }
   if (wall_) wall_->enforce(x, v);  // sph/rigid_wall.h: no particle ends below the plane
-  deformation_and_stress_pass<false>(true);  // the energy is evaluated at output times only
+  deformation_and_stress(true, false);  // the energy is evaluated at output times only
   accelerations();
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) v[a] += half * acc[a];  // v^{n+1}, for diagnostics

@@ -45,8 +45,9 @@ class TotalLagrangianSolid {
   TotalLagrangianSolid(const Scene& scene, const NodeSet<dim>& nodes, Law law);
 
   /// F_a (Eq. 16) and P_a (Eq. 18) at every particle from the current positions; returns the
-  /// strain energy sum_a V_a W(F_a). Commits the material history when `commit`.
-  double deformation_and_stress(bool commit);
+  /// strain energy sum_a V_a W(F_a) (0 unless `with_energy`: a step between outputs skips it).
+  /// Commits the material history when `commit`.
+  double deformation_and_stress(bool commit, bool with_energy = true);
   /// sum_a V_a W(F_a) of the current F and committed history (what deformation_and_stress returns).
   double strain_energy() const;
   /// a_a = (-T_a + m_a g) / m_a with T_a from Eq. (17); zero on fixed nodes.
