@@ -73,7 +73,6 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
   weighted_displacement_.assign(n, PaddedVec::Zero());
   reference_position_.assign(n, PaddedVec::Zero());
   for (std::size_t a = 0; a < n; ++a) reference_position_[a].template head<dim>() = nodes.X[a];
-  energy_density_.assign(n, 0.0);
   mass.resize(n);
   for (std::size_t a = 0; a < n; ++a) mass[a] = scene.material.density * nodes.volume[a];
   if constexpr (Law::has_history) {

@@ -111,7 +111,6 @@ class TotalLagrangianSolid {
   std::vector<PaddedVec> weighted_displacement_;  ///< V_b (x_b - X_b), padded (Eq. 16 gather)
   std::vector<PaddedVec> reference_position_;     ///< X_b padded (w_ab = f_ab (X_a - X_b))
   std::vector<History> history_, history_new_;
-  std::vector<double> energy_density_;
   double plastic_dissipation_ = 0.0;
   double dt_ = 0.0, wave_speed_ = 0.0;
   std::int64_t bad_particle_ = -1;

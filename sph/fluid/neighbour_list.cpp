@@ -227,8 +227,9 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   if (static_cast<int>(buffers_.size()) < threads) buffers_.resize(threads);
   buffers_[0].swap(rows_.index);  // reuse the old list's storage for the first range
   // Ranges of equal work, not of equal length: the fluid rows come first and boundary particles
-  // away from the fluid cost nothing, so equal lengths left one thread with every fluid row (2
-  // threads, 3-D dam break: 61 % parallel efficiency of the force passes' list build).
+  // away from the fluid cost nothing, so equal lengths left one thread with every fluid row (with
+  // the static boundary pass in fluid_solver.cpp, the 3-D dam break ran at 57-75 % parallel
+  // efficiency on 2 threads; 84-93 % with both fixed).
   std::vector<std::size_t> split(threads + 1, n);
   split[0] = 0;
   std::size_t work_total = 0;  // rows to fill
