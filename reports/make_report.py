@@ -273,7 +273,8 @@ def convergence_section(page, conv_dir, all_checks):
 # Figure modules other engineers own: reports/<module>.py with <function>(outputs_dir, figures_dir)
 # returning [(title, png_path, caption), ...]. Each is optional; a missing or failing module gives
 # a "not run" note instead of taking the page down.
-EXTRA_SECTIONS = [("fluids", "make_fluid_figures", "Fluids"), ("stability", "make_stability_figures", "Stability")]
+EXTRA_SECTIONS = [("fluids", "make_fluid_figures", "Fluids"), ("stability", "make_stability_figures", "Stability"),
+                  ("performance", "make_performance_figures", "Performance")]
 
 
 def extra_section(page, outputs, module, function, title):

@@ -113,6 +113,12 @@ converge_case taylor_bar 2 0.00128
 # Stability stress tests (issue 7): Courant limits, long run, tension, jitter, hourglass (reused unless --force).
 BUILD=$BUILD bash scripts/stability.sh $([ "$FORCE" = 1 ] && echo --force) || echo "validate: stability studies failed (see above)"
 
+# Run time and memory of the three solvers at two sizes, 1 and 2 threads (issue 7; about a minute;
+# reused unless --force): the report's performance figure.
+if [ "$FORCE" = 1 ] || [ ! -f "$OUT/bench/bench.json" ]; then
+  "$BIN" bench --out "$OUT/bench" || echo "validate: sphfem bench failed (see above)"
+fi
+
 PY=$(grep -E '^SPHFEM_PYTHON:FILEPATH=' "$BUILD/CMakeCache.txt" | cut -d= -f2 || true)
 if [ -z "$PY" ]; then
   echo "validate: no python3 with matplotlib and numpy (apt-get install python3-matplotlib python3-numpy)" >&2

@@ -84,3 +84,23 @@ TEST(CompareReport, RunDirectoryGivesFiguresAndChecks)
   EXPECT_NE(page.find("sph.energy_error_rel"), std::string::npos);
   EXPECT_NE(page.find("machine / compiler"), std::string::npos);
 }
+
+// The performance section (issue 7): sphfem bench's JSON becomes the run-time and memory figure.
+TEST(CompareReport, BenchJsonGivesThePerformanceFigure)
+{
+  if (!have_matplotlib()) GTEST_SKIP() << kPython << " has no matplotlib/numpy";
+  const fs::path dir = fs::temp_directory_path() / "sphfem_test_report_bench";
+  fs::remove_all(dir);
+  ASSERT_EQ(sh(fmt::format("\"{}\" bench --solvers sph --case \"{}/cases/oscillating_cylinder/case.toml\" "
+                           "--spacings 0.16,0.12 --threads 1 --steps 3 --repeat 1 --out {} > /dev/null",
+                           SPHFEM_BINARY, SPHFEM_SOURCE_DIR, (dir / "outputs" / "bench").string())),
+            0);
+  ASSERT_EQ(sh(fmt::format("{} {}/reports/make_report.py --outputs {} --out {} > {}/log 2>&1", kPython,
+                           SPHFEM_SOURCE_DIR, (dir / "outputs").string(), (dir / "out").string(), dir.string())),
+            0)
+      << slurp((dir / "log").string());
+  const std::string page = slurp((dir / "out" / "index.html").string());
+  EXPECT_TRUE(fs::exists(dir / "out" / "figures" / "performance_bench.png"));
+  EXPECT_NE(page.find("performance_bench.png"), std::string::npos);
+  EXPECT_NE(page.find("TL-SPH solid h = 0.12 m, 1 thr:"), std::string::npos);  // the caption's numbers
+}
