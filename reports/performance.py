@@ -72,8 +72,7 @@ def make_performance_figures(outputs_dir, figures_dir):
     mem = [d for d in bench.get("derived", []) if d.get("threads") == 2 and any(k.startswith("bytes_per") for k in d)]
     names, values, targets = [], [], []
     for d in mem:
-        key = next(k for k in d if k.startswith("bytes_per") and k != "bytes_per_particle") \
-            if d["solver"] == "fluid" else next(k for k in d if k.startswith("bytes_per"))
+        key = "bytes_per_fluid_particle" if d["solver"] == "fluid" else next(k for k in d if k.startswith("bytes_per"))
         per = key.replace("bytes_per_", "").replace("_", " ")
         names.append(f"{LABEL[d['solver']]}\nper {per}")
         values.append(d[key])

@@ -142,8 +142,8 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
                           : "wall_pressure (boundary particles: own summation density, Eqs. 20 and 34)");
   if (walls && viscous_) passes_.push_back("wall_velocity (no-slip ghost)");
   if (walls)
-    passes_.push_back(fmt::format("wall_contact (repulsive pair potential inside {} dx, in the force loop)",
-                                  dim == 3 ? 0.9 : 0.75));
+    passes_.push_back(fmt::format("wall_contact (repulsive pair potential inside {:g} dx, in the force loop)",
+                                  contact_range_ / spacing_));
   if (viscous_)
     passes_.push_back(fmt::format("velocity_gradient+viscous_stress (Eqs. 32, 31; {})",
                                   corrected_ ? "corrected gradients" : "plain SPH gradients"));

@@ -225,6 +225,7 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   // same lists).
   const int threads = omp_get_max_threads();
   if (static_cast<int>(buffers_.size()) < threads) buffers_.resize(threads);
+  const std::size_t last_entries = rows_.index.size();  // the previous list (0 at the first build)
   buffers_[0].swap(rows_.index);  // reuse the old list's storage for the first range
   // Ranges of equal work, not of equal length: the fluid rows come first and boundary particles
   // away from the fluid cost nothing, so equal lengths left one thread with every fluid row (with
@@ -251,7 +252,7 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   // build's length, or at the first build the number density of the occupied cells times the ball
   // of radius r_list; the first buffer receives the others' rows at the end, so it gets room for all.
   {
-    std::size_t estimate = last_entries_;
+    std::size_t estimate = last_entries;
     if (estimate == 0) {
       std::int64_t occupied = 0;
       for (std::int64_t c = 0; c < total; ++c) occupied += cell_start_[c + 1] > cell_start_[c];
@@ -294,7 +295,6 @@ void NeighbourList<dim>::build(const std::vector<Point>& x, double r_list, const
   for (int t = 1; t < threads; ++t)
     if (first[t] < n) buffers_[0].insert(buffers_[0].end(), buffers_[t].begin(), buffers_[t].end());
   rows_.index.swap(buffers_[0]);
-  last_entries_ = rows_.index.size();
 }
 
 template <int dim>

@@ -87,7 +87,6 @@ class NeighbourList {
   NeighbourRows rows_;
   double radius_ = 0.0;
   std::size_t builds_ = 0;
-  std::size_t last_entries_ = 0;  ///< length of the last list (room reserved for the next build)
   // Persistent work arrays (no allocation once their capacity is reached).
   std::vector<std::int64_t> cell_start_, fill_;
   std::vector<std::int64_t> point_cell_;
