@@ -41,6 +41,9 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 
+# Where the FE reference plugin lives relative to the prefix, in the build tree (build/lib/sphfem)
+# and the install tree (${prefix}/lib/sphfem): apps/fem_plugin.h looks in <exe dir>/../${SPHFEM_PLUGIN_SUBDIR}.
+set(SPHFEM_PLUGIN_SUBDIR "lib/sphfem" CACHE STRING "FE plugin directory relative to the prefix (and to bin/..)")
 set(SPHFEM_HAVE_DEALII OFF)
 if(SPHFEM_WITH_DEALII)
   find_package(deal.II 9.4 QUIET HINTS ${DEAL_II_DIR} $ENV{DEAL_II_DIR})

@@ -10,6 +10,11 @@
 // Each configuration runs in its own child process (`sphfem run ... --quiet`), so peak RSS and
 // thread pools are per configuration, `--repeat` times: the fastest run is the timing (on a
 // shared or virtualised machine the slower runs measure the neighbours), all runs are in the JSON.
+//
+// `--time-to-solution` measures whole runs instead (issue 13 item 4, compare/time_to_solution.h):
+// the Taylor bar and the oscillating cylinder at the levels of their convergence studies on both
+// solvers, wall time to time.end, steps, step range and the headline errors against the study's
+// reference (outputs/bench/time_to_solution.json; runs already done are reused).
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -20,7 +25,10 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/fem_plugin.h"
 #include "cases/case_reader.h"
+#include "compare/series.h"
+#include "compare/time_to_solution.h"
 #include "io/atomic_file.h"
 #include "io/run_info.h"
 
@@ -39,6 +47,11 @@ struct BenchArgs {
   int repeat = 3;
   std::string out = "outputs/bench";
   std::vector<std::string> sets;
+  // --time-to-solution (issue 13 item 4; compare/time_to_solution.h)
+  bool time_to_solution = false;
+  std::vector<std::string> studies;  ///< CASE:SPACING:LEVELS; default: validate.sh's convergence studies
+  std::string studies_dir;           ///< default <out>/tts
+  bool force = false;
 };
 
 /// What each solver is timed on and in which unit.
@@ -61,9 +74,7 @@ SolverBench solver_bench(const BenchArgs& a, const std::string& solver)
 
 bool solver_built(const std::string& solver)
 {
-#ifndef SPHFEM_HAVE_DEALII
-  if (solver == "fem") return false;
-#endif
+  if (solver == "fem") return !find_fem_plugin().empty();  // the plugin `run --solver fem` would open
 #ifndef SPHFEM_HAVE_FLUIDS
   if (solver == "fluid") return false;
 #endif
@@ -188,6 +199,48 @@ void bench(const BenchArgs& a)
   fmt::print("bench: wrote {}/bench.json\n", a.out);
 }
 
+/// `sphfem bench --time-to-solution`: the studies' runs (reused when done), each run's wall time to
+/// time.end, steps, step range and headline errors -> <out>/time_to_solution.json.
+void time_to_solution(const BenchArgs& a)
+{
+  compare::TimeToSolutionOptions o;
+  for (const auto& s : a.studies) o.studies.push_back(compare::parse_time_to_solution_study(s));
+  if (o.studies.empty()) o.studies = compare::default_time_to_solution_studies();
+  o.solvers.clear();
+  for (const char* s : {"sph", "fem"})
+    if (std::find(a.solvers.begin(), a.solvers.end(), s) != a.solvers.end()) {
+      if (solver_built(s))
+        o.solvers.push_back(s);
+      else
+        fmt::print("time-to-solution: {} skipped (no FE reference plugin in this build)\n", s);
+    }
+  if (o.solvers.empty()) throw CaseError("bench --time-to-solution: --solvers names neither sph nor fem");
+  o.studies_dir = a.studies_dir.empty() ? a.out + "/tts" : a.studies_dir;
+  o.out_dir = a.out;
+  o.sets = a.sets;
+  o.threads = *std::max_element(a.threads.begin(), a.threads.end());  // the most threads of --threads
+  o.force = a.force;
+  o.binary = self_executable();
+  const nlohmann::json j = compare::run_time_to_solution(o);
+  fmt::print("{:<22} {:<4} {:>10} {:>7} {:>9} {:>8} {:>21}  {}\n", "case", "run", "spacing_m", "nodes", "wall_s",
+             "steps", "dt range (s)", "errors against the reference");
+  for (const auto& c : j["cases"]) {
+    for (const auto& r : c["runs"]) {
+      std::string errs;
+      for (const auto& m : c["metrics"]) {
+        const std::string key = m["key"];
+        if (r["errors"].contains(key)) errs += fmt::format(" {}={:.3e}", key, r["errors"][key].get<double>());
+      }
+      if (r["is_reference"].get<bool>()) errs = " (reference)";
+      fmt::print("{:<22} {:<4} {:>10.4g} {:>7} {:>9.2f} {:>8} {:>10.3e}-{:<10.3e} {}\n", c["case"].get<std::string>(),
+                 r["solver"].get<std::string>(), r["spacing_m"].get<double>(), r["n_nodes"].get<long>(),
+                 r["wall_s"].get<double>(), r["n_steps"].get<long>(), r["dt_min_s"].get<double>(),
+                 r["dt_max_s"].get<double>(), errs);
+    }
+  }
+  fmt::print("bench: wrote {}/time_to_solution.json\n", a.out);
+}
+
 }  // namespace
 
 void add_bench_command(CLI::App& app)
@@ -212,7 +265,25 @@ void add_bench_command(CLI::App& app)
       ->capture_default_str();
   cmd->add_option("--out", args->out, "output directory")->capture_default_str();
   cmd->add_option("--set", args->sets, "override a solid-case key for every sph / fem run (repeatable)");
-  cmd->callback([args] { bench(*args); });
+  cmd->add_flag("--time-to-solution", args->time_to_solution,
+                "instead: wall time, steps and headline errors of whole runs at the studies' levels, both solvers "
+                "(outputs/bench/time_to_solution.json)");
+  cmd->add_option("--study", args->studies,
+                  "time-to-solution study CASE.toml:COARSEST_SPACING_M:LEVELS (repeatable; default the Taylor bar "
+                  "R/2.5-R/5 and the cylinder 0.16-0.04 m of make validate)");
+  cmd->add_option("--studies", args->studies_dir, "time-to-solution study directory (default <out>/tts)");
+  cmd->add_flag("--force", args->force, "time-to-solution: rerun levels already done");
+  cmd->callback([args] {
+    if (args->time_to_solution) {
+      try {
+        time_to_solution(*args);
+      } catch (const compare::CompareError& e) {
+        throw CaseError(e.what());
+      }
+    } else {
+      bench(*args);
+    }
+  });
 }
 
 }  // namespace sphfem::app

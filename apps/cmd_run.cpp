@@ -11,10 +11,8 @@
 #ifdef SPHFEM_HAVE_FLUIDS
 #include "sph/fluid/fluid_solver.h"
 #endif
+#include "apps/fem_plugin.h"
 #include "sph/total_lagrangian.h"
-#ifdef SPHFEM_HAVE_DEALII
-#include "fem_reference/explicit_solid.h"
-#endif
 
 namespace sphfem::app {
 
@@ -61,14 +59,7 @@ void run(const RunArgs& a)
     else
       sph::run_sph_solid<2>(scene, opt);
   } else {
-#ifdef SPHFEM_HAVE_DEALII
-    if (scene.dimension == 3)
-      fem::run_fem_solid<3>(scene, opt);
-    else
-      fem::run_fem_solid<2>(scene, opt);
-#else
-    throw CaseError("--solver fem: this sphfem was built without deal.II (install libdeal.ii-dev and rebuild)");
-#endif
+    run_fem_plugin(scene, opt);  // deal.II is loaded here, and only here (apps/fem_plugin.h)
   }
 }
 

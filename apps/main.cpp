@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "apps/commands.h"
+#include "apps/fem_plugin.h"
 #include "cases/case_reader.h"
 #include "cases/run_control.h"
 
@@ -18,8 +19,11 @@ int main(int argc, char** argv)
   app::add_compare_command(app);
   app::add_converge_command(app);
   app::add_diff_command(app);
+  bool debug_mapped = false;  // hidden diagnostic (apps/fem_plugin.h)
+  app.add_flag("--debug-mapped-libraries", debug_mapped, "list the shared objects mapped at the end")->group("");
   try {
     app.parse(argc, argv);
+    if (debug_mapped) app::print_mapped_libraries();
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : app::bad_input;

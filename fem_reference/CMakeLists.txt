@@ -15,3 +15,24 @@ target_include_directories(sphfem_fem SYSTEM INTERFACE ${DEAL_II_INCLUDE_DIRS})
 # (plain = transitive, as PUBLIC).
 target_link_libraries(sphfem_fem sphfem_verification sphfem_cases sphfem_io sphfem_materials OpenMP::OpenMP_CXX Eigen3::Eigen fmt::fmt
                       nlohmann_json::nlohmann_json)
+
+# The plugin `sphfem` opens for --solver fem (issue 13 item 5; fem_reference/fem_plugin_abi.h,
+# apps/fem_plugin.h): the FE reference and its own copies of the project's libraries in one shared
+# object, so that only a process that runs the FE solver loads deal.II. The static libraries it
+# takes in are compiled position-independent; -fno-semantic-interposition keeps -fPIC's code
+# (inlining within a translation unit) that of the executables' default -fPIE. Only the entry
+# point is exported (--exclude-libs hides the archives' symbols, -Bsymbolic binds the rest locally).
+foreach(_lib sphfem_fem sphfem_verification sphfem_cases sphfem_io)
+  set_property(TARGET ${_lib} PROPERTY POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(${_lib} PRIVATE -fno-semantic-interposition)
+endforeach()
+add_library(sphfem_fem_plugin MODULE fem_plugin.cpp)
+set_target_properties(sphfem_fem_plugin PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/${SPHFEM_PLUGIN_SUBDIR}
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_compile_options(sphfem_fem_plugin PRIVATE -fno-semantic-interposition)
+target_link_libraries(sphfem_fem_plugin PRIVATE sphfem_fem)
+target_link_options(sphfem_fem_plugin PRIVATE -Wl,--exclude-libs,ALL -Wl,-Bsymbolic -Wl,--no-undefined)
+# For `cmake --install` (the install rules of the executable are the top level's): next to
+# ${prefix}/bin/sphfem, where apps/fem_plugin.cpp looks.
+install(TARGETS sphfem_fem_plugin LIBRARY DESTINATION ${SPHFEM_PLUGIN_SUBDIR})

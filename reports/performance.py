@@ -6,6 +6,12 @@ Reads outputs_dir/bench/bench.json, written by `sphfem bench` (apps/cmd_bench.cp
 docs/outputs.md; scripts/validate.sh runs it): ns per particle-/element-/fluid-particle-step at each
 resolution and thread count (the fastest of the repeats), peak memory per particle / node from the
 two sizes, parallel efficiency. The issue-7 targets are drawn dashed. A missing file gives no figure.
+
+Reads outputs_dir/bench/time_to_solution.json, written by `sphfem bench --time-to-solution`
+(compare/time_to_solution.h; issue 13 item 4): one figure per case, one panel per headline metric,
+error against wall time to time.end for each solver (its front over the study's levels), each point
+labelled with its spacing and step count, the reference run (which has no error of its own) drawn as
+a vertical line at its wall time.
 """
 import json
 import os
@@ -36,6 +42,10 @@ def _load(outputs_dir):
 
 
 def make_performance_figures(outputs_dir, figures_dir):
+    return _bench_figures(outputs_dir, figures_dir) + _time_to_solution_figures(outputs_dir, figures_dir)
+
+
+def _bench_figures(outputs_dir, figures_dir):
     bench = _load(outputs_dir)
     if not bench or not bench.get("runs"):
         return []
@@ -108,3 +118,80 @@ def make_performance_figures(outputs_dir, figures_dir):
                "particle includes the wall particles of its tank (full particles of the solver). Timings on a shared or "
                "virtualised machine vary by up to 2-3x between runs.")
     return [("Run time and memory (sphfem bench)", png, caption)]
+
+
+TTS_STYLE = {"sph": dict(color="#1b6ca8", marker="o", ls="-"), "fem": dict(color="#c0392b", marker="s", ls="--")}
+
+
+def _load_tts(outputs_dir):
+    try:
+        with open(os.path.join(outputs_dir, "bench", "time_to_solution.json")) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def _run_label(r):
+    return f"{LABEL[r['solver']]} h = {r['spacing_m']:g} m"
+
+
+def _time_to_solution_figures(outputs_dir, figures_dir):
+    tts = _load_tts(outputs_dir)
+    if not tts or not tts.get("cases"):
+        return []
+    items = []
+    for case in tts["cases"]:
+        runs = case.get("runs", [])
+        metrics = case.get("metrics", [])
+        if not runs or not metrics:
+            continue
+        fig, axes = plt.subplots(1, len(metrics), figsize=(4.6 * len(metrics), 4.2), squeeze=False)
+        ref = next((r for r in runs if r.get("is_reference")), None)
+        for ax, m in zip(axes[0], metrics):
+            key = m["key"]
+            for s in ("sph", "fem"):
+                pts = sorted((r for r in runs if r["solver"] == s and key in r.get("errors", {})
+                              and r["errors"][key] > 0 and r["wall_s"] > 0), key=lambda r: r["wall_s"])
+                if not pts:
+                    continue
+                ax.loglog([r["wall_s"] for r in pts], [r["errors"][key] for r in pts], label=LABEL[s],
+                          **TTS_STYLE[s])
+                for r in pts:
+                    ax.annotate(f"h = {r['spacing_m']:g} m\n{r['n_steps']} steps", (r["wall_s"], r["errors"][key]),
+                                textcoords="offset points", xytext=(5, 4), fontsize=7)
+            for r in runs:
+                if r.get("is_reference") and r["wall_s"] > 0:
+                    ax.axvline(r["wall_s"], color=TTS_STYLE[r["solver"]]["color"], ls=":", lw=1.2)
+                    ax.annotate(f"reference: {_run_label(r)}\n{r['n_steps']} steps", (r["wall_s"], 0.02),
+                                xycoords=("data", "axes fraction"), textcoords="offset points", xytext=(-4, 0),
+                                ha="right", fontsize=7)
+            ax.margins(x=0.25, y=0.2)
+            ax.set_xscale("log")
+            ax.set_xlabel("wall time to time.end (s)")
+            ax.set_ylabel(m.get("label", key))
+            ax.set_title(key, fontsize=9)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=8, loc="upper right")
+        fig.suptitle(f"Time to solution: {case['case']} ({tts.get('machine', '')}, "
+                     f"{tts.get('threads') or 'default'} threads)", fontsize=9)
+        os.makedirs(figures_dir, exist_ok=True)
+        png = os.path.join(figures_dir, f"time_to_solution_{case['case']}.png")
+        fig.savefig(png)
+        plt.close(fig)
+        numbers = "; ".join(
+            f"{_run_label(r)}: {r['wall_s']:.3g} s, {r['n_steps']} steps, dt {r['dt_min_s']:.3g}-{r['dt_max_s']:.3g} s"
+            + ("" if r.get("is_reference") else ", errors " + ", ".join(
+                f"{k} {v:.3g}" for k, v in r.get("errors", {}).items()))
+            + (" (reused)" if r.get("reused") else "")
+            for r in runs)
+        note = case["reference"].get("note", "")
+        if case["reference"].get("kind") == "finest_fem" and ref is not None:
+            who = f"the reference is {_run_label(ref)} ({note})"
+        else:
+            who = f"each solver's finest run is its reference ({note})"
+        caption = (f"Wall time of whole runs to time.end against the error of each headline metric, both solvers, "
+                   f"levels of the study in {case.get('study_dir', '')}; {who}. Beside each point: spacing and "
+                   f"steps. Runs: {numbers}. Wall times are as measured: a machine shared with other jobs inflates "
+                   f"them, and reused runs keep the time of the run that made them.")
+        items.append((f"Time to solution: {case['case']} (sphfem bench --time-to-solution)", png, caption))
+    return items

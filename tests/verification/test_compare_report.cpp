@@ -149,6 +149,56 @@ TEST(CompareReport, BenchJsonGivesThePerformanceFigure)
   EXPECT_NE(page.find("TL-SPH solid h = 0.12 m, 1 thr:"), std::string::npos);  // the caption's numbers
 }
 
+// The time-to-solution fronts (issue 13 item 4): `sphfem bench --time-to-solution` on a coarse,
+// short study (the cylinder at 0.16 and 0.08 m to 0.1 s: the level override is the test's subject)
+// writes time_to_solution.json, and the report's figure and caption are built from it: every run's
+// steps and wall time appear in the caption, and a changed step count in the JSON changes the page.
+TEST(CompareReport, CoarseShortTimeToSolutionJsonGivesTheFrontFigure)
+{
+  if (!have_matplotlib()) GTEST_SKIP() << kPython << " has no matplotlib/numpy";
+  const fs::path dir = fs::temp_directory_path() / "sphfem_test_report_tts";
+  fs::remove_all(dir);
+  const fs::path bench = dir / "outputs" / "bench";
+  ASSERT_EQ(sh(fmt::format("\"{0}\" bench --time-to-solution --study \"{1}/cases/oscillating_cylinder/case.toml:0.16:2\" "
+                           "--set time.end=0.1 --set output.interval=0.05 --solvers sph,fem --threads 1 --out {2} > {3}/tts.log 2>&1",
+                           SPHFEM_BINARY, SPHFEM_SOURCE_DIR, bench.string(), dir.string())),
+            0)
+      << slurp((dir / "tts.log").string());
+  nlohmann::json tts;
+  std::ifstream(bench / "time_to_solution.json") >> tts;
+  ASSERT_EQ(tts["cases"].size(), 1u);
+  const auto& runs = tts["cases"][0]["runs"];
+  ASSERT_GE(runs.size(), 2u);  // SPH at both levels (and FE where the plugin is built)
+  for (const auto& r : runs) {
+    // 0.1 s in whole steps: the step count times the mean step is the end time.
+    EXPECT_NEAR(r["n_steps"].get<double>() * r["dt_mean_s"].get<double>(), 0.1, 1e-12);
+    EXPECT_LE(r["dt_min_s"].get<double>(), r["dt_max_s"].get<double>());
+    if (!r["is_reference"].get<bool>()) EXPECT_TRUE(r["errors"].contains("tip_history.max_rel")) << r.dump();
+  }
+  auto report = [&] {
+    EXPECT_EQ(sh(fmt::format("{} {}/reports/make_report.py --outputs {} --out {} > {}/log 2>&1", kPython,
+                             SPHFEM_SOURCE_DIR, (dir / "outputs").string(), (dir / "out").string(), dir.string())),
+              0)
+        << slurp((dir / "log").string());
+    return slurp((dir / "out" / "index.html").string());
+  };
+  const std::string page = report();
+  EXPECT_TRUE(fs::exists(dir / "out" / "figures" / "time_to_solution_oscillating_cylinder.png"));
+  EXPECT_NE(page.find("time_to_solution_oscillating_cylinder.png"), std::string::npos);
+  for (const auto& r : runs) {
+    const std::string label = fmt::format("{} h = {:g} m: {:.3g} s, {} steps",
+                                          r["solver"] == "sph" ? "TL-SPH solid" : "FE reference",
+                                          r["spacing_m"].get<double>(), r["wall_s"].get<double>(),
+                                          r["n_steps"].get<long>());
+    EXPECT_NE(page.find(label), std::string::npos) << label;
+  }
+  // The figure follows the JSON: a changed step count replaces the old one in the caption.
+  tts["cases"][0]["runs"][0]["n_steps"] = 987654;
+  std::ofstream(bench / "time_to_solution.json") << tts.dump();
+  const std::string changed = report();
+  EXPECT_NE(changed.find("987654 steps"), std::string::npos);
+}
+
 // The tables follow the data: every number of the hand-written metrics.json and summary.json
 // appears in the page in make_report.py's ".4g" form (e.g. 0.01234568 -> 0.01235), the failure
 // count is that of the input's statuses, and new input numbers replace the old ones.
