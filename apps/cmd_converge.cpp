@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "apps/commands.h"
+#include "apps/fem_plugin.h"
 #include "cases/case_reader.h"
 #include "compare/convergence.h"
 #include "compare/series.h"
@@ -45,6 +46,8 @@ void add_converge_command(CLI::App& app)
   cmd->callback([o, solver] {
     o->solvers = *solver == "both" ? std::vector<std::string>{"sph", "fem"} : std::vector<std::string>{*solver};
     o->binary = self_executable();
+    // The FE levels run in `sphfem run --solver fem` children: no plugin, no study (exit 2 now).
+    if (*solver != "sph") require_fem_plugin();
     nlohmann::json j;
     try {
       j = compare::run_convergence(*o);

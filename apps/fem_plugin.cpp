@@ -29,20 +29,8 @@ const sphfem_fem_plugin& open_plugin()
 {
   static const sphfem_fem_plugin* table = nullptr;
   if (table) return *table;
+  require_fem_plugin();
   const std::string path = find_fem_plugin();
-  if (path.empty()) {
-    std::string tried;
-    for (const auto& p : fem_plugin_search_path()) tried += (tried.empty() ? "" : ", ") + p;
-#ifdef SPHFEM_HAVE_DEALII
-    throw CaseError(fmt::format("--solver fem: the FE reference plugin {} is missing (looked for {}); rebuild the "
-                                "target sphfem_fem_plugin, or set SPHFEM_PLUGIN_DIR to its directory",
-                                kPluginFile, tried));
-#else
-    throw CaseError(fmt::format("--solver fem: this sphfem was built without deal.II, and no FE reference plugin "
-                                "was found (looked for {}); install libdeal.ii-dev and rebuild",
-                                tried));
-#endif
-  }
   // RTLD_LAZY, as a linked library is bound: RTLD_NOW would bind every symbol of libdeal.II and its
   // dependencies up front (measured: +0.26 s per FE run); the plugin is linked with --no-undefined,
   // so its own references are checked when it is built. RTLD_GLOBAL: deal.II's dependencies (MPI's
@@ -85,6 +73,22 @@ std::string find_fem_plugin()
   for (const auto& p : fem_plugin_search_path())
     if (fs::is_regular_file(p)) return p;
   return "";
+}
+
+void require_fem_plugin()
+{
+  if (!find_fem_plugin().empty()) return;
+  std::string tried;
+  for (const auto& p : fem_plugin_search_path()) tried += (tried.empty() ? "" : ", ") + p;
+#ifdef SPHFEM_HAVE_DEALII
+  throw CaseError(fmt::format("--solver fem: the FE reference plugin {} is missing (looked for {}); rebuild the "
+                              "target sphfem_fem_plugin, or set SPHFEM_PLUGIN_DIR to its directory",
+                              kPluginFile, tried));
+#else
+  throw CaseError(fmt::format("--solver fem: this sphfem was built without deal.II, and no FE reference plugin "
+                              "was found (looked for {}); install libdeal.ii-dev and rebuild",
+                              tried));
+#endif
 }
 
 nlohmann::json run_fem_plugin(const Scene& scene, const RunOptions& options)

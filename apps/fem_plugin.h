@@ -30,6 +30,10 @@ std::vector<std::string> fem_plugin_search_path();
 /// The first candidate that exists, or "" when none does.
 std::string find_fem_plugin();
 
+/// Throws CaseError (exit 2) naming where it looked when the plugin is missing, without opening it
+/// (commands that start `sphfem run --solver fem` children check this first).
+void require_fem_plugin();
+
 /// Runs the FE reference on `scene` through the plugin and returns its summary entry. Throws
 /// CaseError when the plugin is missing or from another build (exit 2) or the case is bad for the
 /// FE solver, InstabilityError when the run goes unstable (exit 3), std::runtime_error otherwise.

@@ -110,6 +110,12 @@ converge_case oscillating_cylinder 3 0.16
 # the heavy test tests/heavy/test_taylor_convergence.cpp.
 converge_case taylor_bar 2 0.00128
 
+# Time to solution (issue 13 item 4): the two studies above, reused (the defaults of
+# `sphfem bench --time-to-solution` are these studies), as wall time, steps, step range and headline
+# errors of each run -> $OUT/bench/time_to_solution.json, the report's time-to-solution fronts.
+"$BIN" bench --time-to-solution --studies "$OUT/convergence" --out "$OUT/bench" $([ "$FORCE" = 1 ] && echo --force) \
+  || echo "validate: sphfem bench --time-to-solution failed (see above)"
+
 # Stability stress tests (issue 7): Courant limits, long run, tension, jitter, hourglass (reused unless --force).
 BUILD=$BUILD bash scripts/stability.sh $([ "$FORCE" = 1 ] && echo --force) || echo "validate: stability studies failed (see above)"
 

@@ -159,6 +159,7 @@ TEST(CompareReport, CoarseShortTimeToSolutionJsonGivesTheFrontFigure)
   const fs::path dir = fs::temp_directory_path() / "sphfem_test_report_tts";
   fs::remove_all(dir);
   const fs::path bench = dir / "outputs" / "bench";
+  fs::create_directories(dir);
   ASSERT_EQ(sh(fmt::format("\"{0}\" bench --time-to-solution --study \"{1}/cases/oscillating_cylinder/case.toml:0.16:2\" "
                            "--set time.end=0.1 --set output.interval=0.05 --solvers sph,fem --threads 1 --out {2} > {3}/tts.log 2>&1",
                            SPHFEM_BINARY, SPHFEM_SOURCE_DIR, bench.string(), dir.string())),
@@ -173,7 +174,9 @@ TEST(CompareReport, CoarseShortTimeToSolutionJsonGivesTheFrontFigure)
     // 0.1 s in whole steps: the step count times the mean step is the end time.
     EXPECT_NEAR(r["n_steps"].get<double>() * r["dt_mean_s"].get<double>(), 0.1, 1e-12);
     EXPECT_LE(r["dt_min_s"].get<double>(), r["dt_max_s"].get<double>());
-    if (!r["is_reference"].get<bool>()) EXPECT_TRUE(r["errors"].contains("tip_history.max_rel")) << r.dump();
+    if (!r["is_reference"].get<bool>()) {
+      EXPECT_TRUE(r["errors"].contains("tip_history.max_rel")) << r.dump();
+    }
   }
   auto report = [&] {
     EXPECT_EQ(sh(fmt::format("{} {}/reports/make_report.py --outputs {} --out {} > {}/log 2>&1", kPython,
