@@ -33,9 +33,10 @@ LABEL = {"sph": "TL-SPH solid", "fem": "FE reference", "fluid": "SPH fluid"}
 COLOURS = {1: "#9ecae1", 2: "#1b6ca8"}
 
 
-def _load(outputs_dir):
+def _load(outputs_dir, name="bench.json"):
+    """outputs_dir/bench/<name> (sphfem bench's JSON), or None when missing or unreadable."""
     try:
-        with open(os.path.join(outputs_dir, "bench", "bench.json")) as f:
+        with open(os.path.join(outputs_dir, "bench", name)) as f:
             return json.load(f)
     except (OSError, ValueError):
         return None
@@ -123,20 +124,12 @@ def _bench_figures(outputs_dir, figures_dir):
 TTS_STYLE = {"sph": dict(color="#1b6ca8", marker="o", ls="-"), "fem": dict(color="#c0392b", marker="s", ls="--")}
 
 
-def _load_tts(outputs_dir):
-    try:
-        with open(os.path.join(outputs_dir, "bench", "time_to_solution.json")) as f:
-            return json.load(f)
-    except (OSError, ValueError):
-        return None
-
-
 def _run_label(r):
     return f"{LABEL[r['solver']]} h = {r['spacing_m']:g} m"
 
 
 def _time_to_solution_figures(outputs_dir, figures_dir):
-    tts = _load_tts(outputs_dir)
+    tts = _load(outputs_dir, "time_to_solution.json")
     if not tts or not tts.get("cases"):
         return []
     items = []
