@@ -42,6 +42,9 @@ sphfem_cli_test(bench_fluid 0 "fluid: peak memory per fluid particle \\(from the
 endif()
 sphfem_cli_test(bench_sph 0 "sph +0\\.12 +[0-9]+ +[0-9]+ +1 +[0-9.]+ +particle-step.*sph: peak memory per particle"
                 bench --solvers sph --case ${OC} --spacings 0.16,0.12 --threads 1 --steps 3 --repeat 2 --out bench_sph)
+# bench --time-to-solution (issue 13 item 4): a malformed study is bad input naming the expected form.
+sphfem_cli_test(bench_tts_bad_study 2 "--study 'x\\.toml:abc:2': expected CASE\\.toml:COARSEST_SPACING_M:LEVELS"
+                bench --time-to-solution --study x.toml:abc:2 --out bench_tts_bad)
 
 # Solids: every case smoke-tested for a few steps (style.md), on both solvers where deal.II is built.
 set(TB ${PROJECT_SOURCE_DIR}/cases/taylor_bar/case.toml)
