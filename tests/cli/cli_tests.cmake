@@ -58,6 +58,9 @@ sphfem_cli_test(runaway_exit_code 3 "unstable at step [0-9]+ \\(t = [0-9.e+-]+ s
 if(SPHFEM_HAVE_DEALII)
   sphfem_cli_test(smoke_fem_oscillating_cylinder 0 "completed" run ${OC} --solver fem --max-steps 20 --out smoke_fem_oc)
   sphfem_cli_test(smoke_fem_taylor_bar 0 "completed" run ${TB} --solver fem --max-steps 20 --out smoke_fem_tb)
+  # Through the FE plugin (apps/fem_plugin.h) an instability is still exit 3 with its message.
+  sphfem_cli_test(runaway_exit_code_fem 3 "unstable at step [0-9]+ \\(t = [0-9.e+-]+ s\\): .*The last good output is kept"
+                  run ${OC} --solver fem --set time.step=0.01 --set discretisation.spacing=0.16 --out runaway_fem)
 endif()
 # Manufactured solutions (issue 12): the [manufactured] keys are described, validated, and both
 # shipped MMS cases run.
