@@ -141,6 +141,14 @@ void bench(const BenchArgs& a)
         runs.push_back(r);
       }
   }
+  // The fluid's named configuration against its target (issue 13 item 3: the shipped 3-D dam break at
+  // the two bench spacings, 2 threads, fastest run, neighbour search included).
+  constexpr double kFluidTargetNs = 250.0;
+  for (const auto& r : runs)
+    if (r["solver"] == "fluid" && r["threads"] == 2)
+      fmt::print("fluid: {} at spacing {} m, 2 threads: {:.1f} ns per fluid particle-step (target <= {:.0f}, {})\n",
+                 r["case"].get<std::string>(), r["spacing_m"].get<double>(), r["ns_per_unit_step"].get<double>(),
+                 kFluidTargetNs, r["ns_per_unit_step"].get<double>() <= kFluidTargetNs ? "met" : "not met");
   // Derived: memory per particle / node from the two sizes, parallel efficiency t1 / (2 t2).
   nlohmann::json derived = nlohmann::json::array();
   for (const auto& solver : a.solvers)

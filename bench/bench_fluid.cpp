@@ -8,8 +8,10 @@
 // default 0.0125 m with --benchmark_filter=.../12) and a 3-D periodic box with random velocities
 // (inviscid and viscous, to show what the viscous pass costs). Counters: ns per particle (fluid +
 // boundary) and per fluid particle, from the wall-clock time (UseRealTime: the process CPU time
-// would hide the OpenMP threads). Run with OMP_NUM_THREADS=1 and 2 (issue 6 target: 400 ns per
-// particle-step at 2 threads), on idle cores: the counters are wall-clock rates.
+// would hide the OpenMP threads). Run with OMP_NUM_THREADS=1 and 2 on idle cores: the counters are
+// wall-clock rates. Target (issue 13 item 3, timed by `sphfem bench --solvers fluid` at the spacings
+// 25 and 20 mm): at most 250 ns per fluid particle-step at 2 threads, neighbour search included.
+// Inviscid walls keep only their fluid neighbours in their rows (BoundaryRows::partners_only).
 // The dam break starts from rest, so its Verlet rows are rebuilt rarely in the benchmark; a whole
 // run rebuilds them every ~3.6 steps (summary.json: neighbour_list_builds, cpu_ns_per_particle_step).
 #ifdef SPHFEM_HAVE_FLUIDS
@@ -83,14 +85,15 @@ Scene periodic_box(double viscosity, double skin)
 
 }  // namespace
 
-// Arg: spacing in mm (25: 4.7k fluid particles; 12 = 12.5 mm, the case default, 37.6k fluid).
+// Arg: spacing in mm (25: 4.6k fluid particles, 20: 9.2k, the two `sphfem bench` spacings; 12 = 12.5 mm,
+// the case default, 37.6k fluid).
 static void BM_FluidStep_DamBreakCylinder(benchmark::State& state, double skin)
 {
   const double spacing = state.range(0) == 12 ? 0.0125 : 1e-3 * static_cast<double>(state.range(0));
   run_steps(state, [&] { return dam_break_cylinder(spacing, skin); });
 }
-BENCHMARK_CAPTURE(BM_FluidStep_DamBreakCylinder, search_every_step, 0.0)->Arg(25)->Arg(12)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_FluidStep_DamBreakCylinder, verlet_skin_0.1, 0.1)->Arg(25)->Arg(12)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_FluidStep_DamBreakCylinder, search_every_step, 0.0)->Arg(25)->Arg(20)->Arg(12)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_FluidStep_DamBreakCylinder, verlet_skin_0.1, 0.1)->Arg(25)->Arg(20)->Arg(12)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 static void BM_FluidStep_PeriodicBox(benchmark::State& state, double viscosity, double skin)
 {
@@ -119,7 +122,7 @@ static void BM_FluidForcePasses_DamBreakCylinder(benchmark::State& state)
 {
   run_force_passes(state, [&] { return dam_break_cylinder(1e-3 * static_cast<double>(state.range(0)), 0.1); });
 }
-BENCHMARK(BM_FluidForcePasses_DamBreakCylinder)->Arg(25)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FluidForcePasses_DamBreakCylinder)->Arg(25)->Arg(20)->Unit(benchmark::kMillisecond)->UseRealTime();
 static void BM_FluidForcePasses_PeriodicBox(benchmark::State& state, double viscosity)
 {
   run_force_passes(state, [&] { return periodic_box(viscosity, 0.1); });
@@ -141,4 +144,20 @@ static void BM_FluidNeighbourList(benchmark::State& state)
   set_fluid_counters(state, s);
 }
 BENCHMARK(BM_FluidNeighbourList)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The neighbour search of the dam break (fluid rows and the boundary rows next to the fluid, in the
+// solver's boundary-row mode), at the radius of the default skin.
+static void BM_FluidNeighbourList_DamBreakCylinder(benchmark::State& state)
+{
+  const Scene scene = dam_break_cylinder(1e-3 * static_cast<double>(state.range(0)), 0.1);
+  sph::fluid::FluidSolver<3> s(scene);
+  sph::fluid::NeighbourList<3> list;
+  const auto& used = s.neighbour_list();
+  for (auto _ : state) {
+    list.build(s.x, used.radius(), s.box(), s.n_fluid(), used.boundary_rows());
+    benchmark::DoNotOptimize(list.rows().index.data());
+  }
+  set_fluid_counters(state, s);
+}
+BENCHMARK(BM_FluidNeighbourList_DamBreakCylinder)->Arg(25)->Arg(20)->Unit(benchmark::kMillisecond)->UseRealTime();
 #endif

@@ -80,6 +80,10 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
   for (int d = 0; d < dim; ++d) g_[d] = scene.gravity[d];
   q_.assign(n, 0.0);
   omega_.assign(n, 1.0);
+  near_wall_.assign(n_fluid_, 0);
+  // Inviscid walls need only their fluid neighbours each step (the boundary-boundary part of their
+  // density is static); a viscous wall's velocity gradient needs its boundary neighbours too.
+  boundary_rows_ = viscous_ ? BoundaryRows::all_neighbours : BoundaryRows::partners_only;
   if (variable_) {
     rho_h_.assign(n, 0.0);
   }
@@ -140,6 +144,8 @@ FluidSolver<dim>::FluidSolver(const Scene& scene, FluidSetup<dim> setup)
     passes_.push_back(extrapolated_walls_
                           ? "wall_pressure (boundary particles: Adami 2012 extrapolation, own-density floor)"
                           : "wall_pressure (boundary particles: own summation density, Eqs. 20 and 34)");
+  if (walls && !viscous_)
+    passes_.back() += " [boundary rows: fluid neighbours only, static boundary part summed once]";
   if (walls && viscous_) passes_.push_back("wall_velocity (no-slip ghost)");
   if (walls)
     passes_.push_back(fmt::format("wall_contact (repulsive pair potential inside {:g} dx, in the force loop)",
@@ -216,8 +222,8 @@ void FluidSolver<dim>::update_neighbour_list(bool force)
     for (std::size_t a = 0; a < n_fluid_; ++a) shift_[a] += box_.wrap(x[a]);
   if (list_.builds() == 0 || steps_since_reorder_ >= scene_.fluid.reorder_every) reorder();
   const double radius = support * (1.0 + skin_) * (variable_ ? kVariableHAllowance : 1.0) * (1.0 + 1e-12);
-  list_.build(x, radius, box_, n_fluid_);
-  x_build_ = x;
+  list_.build(x, radius, box_, n_fluid_, boundary_rows_);
+  x_build_.assign(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(n_fluid_));
   max_disp2_ = 0.0;
 }
 
@@ -248,6 +254,7 @@ void FluidSolver<dim>::reorder()
     permute(grad_v_, scratch_mat_);
     permute(wall_normal_, scratch_point_);
     permute(wall_distance_, scratch_scalar_);
+    permute(wall_static_rho_, scratch_scalar_);
   };
   const double cell = 2.0 * h0_;
   apply(morton_order<dim>(x, 0, n_fluid_, cell));
@@ -279,13 +286,18 @@ bool FluidSolver<dim>::density_pass(double h_valid)
   bool ok = true;
   if constexpr (!variable) {
     const double inv_h = 1.0 / h0_, norm = kernel_norm<dim, Shape>(inv_h);
+    // Also flags the particles within r0 of a boundary particle, the only ones the force pass
+    // evaluates the wall contact for.
+    const std::int64_t nf_signed = static_cast<std::int64_t>(nf);
+    const double r0_sq = x.size() > nf ? contact_range_ * contact_range_ : 0.0;
+    std::uint8_t* near_wall = near_wall_.data();
 #pragma omp parallel for schedule(static)
     for (std::size_t a = 0; a < nf; ++a) {
       double xa[dim];
       for (int d = 0; d < dim; ++d) xa[d] = P[dim * a + d];
-      double sum = 0.0;
+      double sum = 0.0, touch = 0.0;
       // Branch-free over the Verlet row (W = 0 beyond the support): vectorised gathers.
-#pragma omp simd reduction(+ : sum)
+#pragma omp simd reduction(+ : sum) reduction(max : touch)
       for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
         const std::int64_t b = index[k];
         double r2 = 0.0;
@@ -295,8 +307,10 @@ bool FluidSolver<dim>::density_pass(double h_valid)
           r2 += dd * dd;
         }
         sum += m[b] * Shape::value_q(std::sqrt(r2) * inv_h, norm);  // Eq. (20)
+        touch = std::max(touch, b >= nf_signed && r2 < r0_sq ? 1.0 : 0.0);
       }
       rho[a] = sum;
+      near_wall[a] = touch > 0.0;
     }
   } else {
     int flagged = 0;
@@ -355,36 +369,79 @@ template <int dim>
 template <class Shape, bool periodic, bool variable, bool viscous>
 void FluidSolver<dim>::compute_impl()
 {
-  const std::size_t n = x.size(), nf = n_fluid_;
+  solve_density<Shape, periodic, variable>();           // Eq. (20); variable h: Eqs. (25), (27)
+  internal_energy_ = pressure_pass<variable>();         // Eqs. (34), (7)
+  if (x.size() > n_fluid_)                              // Adami 2012 Eq. (27) or Eqs. (20), (34)
+    internal_energy_ += wall_pass<Shape, periodic, viscous>();
+  if constexpr (viscous) velocity_gradient_pass<Shape, periodic, variable>();  // Eqs. (3)-(4), (31)-(32)
+  force_pass<Shape, periodic, variable, viscous>();     // Eq. (24) or (26), Eq. (33), wall contact
+}
 
-  // Density (and h) of the fluid particles.
+template <int dim>
+template <class Shape, bool periodic, bool variable>
+void FluidSolver<dim>::solve_density()
+{
+  // Density (and h) of the fluid particles; with variable h a particle whose h outgrows the list
+  // widens it and the pass runs again.
   for (int attempt = 0;; ++attempt) {
     const double h_valid = 0.5 * (list_.radius() - 2.0 * std::sqrt(max_disp2_));
     if (density_pass<Shape, periodic, variable>(h_valid)) break;
     if (attempt == 4) throw InstabilityError(fmt::format("smoothing lengths keep growing at t = {:.6e} s", time_));
-    for (std::size_t a = 0; a < nf; ++a) h[a] = std::min(h[a] * 1.01, kMaxSmoothingRatio * h0_);  // room for the next solve
+    for (std::size_t a = 0; a < n_fluid_; ++a)
+      h[a] = std::min(h[a] * 1.01, kMaxSmoothingRatio * h0_);  // room for the next solve
     update_neighbour_list(true);
   }
+}
 
-  const auto& rows = list_.rows();
-  const std::int64_t* offset = rows.offset.data();
-  const std::int32_t* index = rows.index.data();
-  const Point* X = x.data();
+template <int dim>
+template <bool variable>
+double FluidSolver<dim>::pressure_pass()
+{
+  // Pressure, Eq. (34), the factor p / (Omega rho^2) of Eqs. (24)/(26), and internal energy, Eq. (7).
   const double* m = mass.data();
-
-  // Pressure, Eq. (34), and internal energy, Eq. (7).
   double energy = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : energy)
-  for (std::size_t a = 0; a < nf; ++a) {
+  for (std::size_t a = 0; a < n_fluid_; ++a) {
     const double p = eos_.pressure(rho[a]);
     pressure[a] = p;
     q_[a] = p / (rho[a] * rho[a]) / (variable ? omega_[a] : 1.0);
     energy += m[a] * eos_.energy_per_mass(rho[a]);
   }
-  internal_energy_ = energy;
+  return energy;
+}
 
-  const double inv_h0 = 1.0 / h0_, norm0 = kernel_norm<dim, Shape>(inv_h0), r2max0 = 4.0 * h0_ * h0_;
+template <int dim>
+template <class Shape, bool periodic>
+void FluidSolver<dim>::compute_wall_static_density()
+{
+  // The boundary-boundary part of a boundary particle's Eq. (20), sum_{b boundary} m_b W(x_a - x_b, h0):
+  // the walls do not move, so it is summed once, on a list of the boundary particles alone.
+  const std::size_t n = x.size(), nf = n_fluid_;
+  wall_static_rho_.assign(n, 0.0);
+  if (n == nf) return;
+  const std::vector<Point> xw(x.begin() + static_cast<std::ptrdiff_t>(nf), x.end());
+  NeighbourList<dim> walls;
+  walls.build(xw, 2.0 * h0_ * (1.0 + 1e-12), box_, xw.size());
+  const auto& rows = walls.rows();
+  const double inv_h0 = 1.0 / h0_, norm0 = kernel_norm<dim, Shape>(inv_h0);
+  const double* m = mass.data() + nf;
+#pragma omp parallel for schedule(static)
+  for (std::size_t w = 0; w < xw.size(); ++w) {
+    double own = 0.0;
+    for (std::int64_t k = rows.offset[w]; k < rows.offset[w + 1]; ++k) {
+      const std::int32_t b = rows.index[k];
+      Point dx = xw[w] - xw[b];
+      if constexpr (periodic) box_.minimum_image(dx);
+      own += m[b] * Shape::value_q(std::sqrt(dx.squaredNorm()) * inv_h0, norm0);
+    }
+    wall_static_rho_[nf + w] = own;
+  }
+}
 
+template <int dim>
+template <class Shape, bool periodic, bool viscous>
+double FluidSolver<dim>::wall_pass()
+{
   // Boundary particles: pressure extrapolated from the fluid, p_w = [sum_f p_f W_wf +
   // g . sum_f rho_f (x_w - x_f) W_wf] / sum_f W_wf (Adami et al. 2012, Eq. 27, wall at rest),
   // floored by the pressure of the boundary particle's own summation density (Eq. 20 over fluid
@@ -393,110 +450,137 @@ void FluidSolver<dim>::compute_impl()
   // beside it) and takes over where the extrapolated pressure vanishes, at a free surface with
   // the tension cut, so that a fluid particle pressed into a wall is always pushed back. The
   // density follows from the inverse of Eq. (34); with viscosity, the no-slip ghost velocity.
+  // With partners-only boundary rows (inviscid walls) a row lists the fluid neighbours alone and the
+  // boundary part of the own density is the static sum of compute_wall_static_density.
+  const std::size_t n = x.size(), nf = n_fluid_;
+  const bool static_part = list_.boundary_rows() == BoundaryRows::partners_only;
+  if (static_part && wall_static_rho_.size() != n) compute_wall_static_density<Shape, periodic>();
+  const auto& rows = list_.rows();
+  const std::int64_t* offset = rows.offset.data();
+  const std::int32_t* index = rows.index.data();
+  const double* m = mass.data();
+  const double inv_h0 = 1.0 / h0_, norm0 = kernel_norm<dim, Shape>(inv_h0), r2max0 = 4.0 * h0_ * h0_;
+  const double p_floor = eos_.background_pressure() - 0.5 * eos_.bulk_modulus();
+  const double* P = x.data()->data();
+  double L[dim], Lh[dim];
+  for (int d = 0; d < dim; ++d) L[d] = image_length_[d], Lh[d] = image_half_[d];
+  const double* pr = pressure.data();
+  const double* de = rho.data();
+  double g[dim];
+  for (int d = 0; d < dim; ++d) g[d] = g_[d];
   double wall_energy = 0.0;
-  if (n > nf) {
-    const double p_floor = eos_.background_pressure() - 0.5 * eos_.bulk_modulus();
-    const double* P = x.data()->data();
-    double L[dim], Lh[dim];
-    for (int d = 0; d < dim; ++d) L[d] = image_length_[d], Lh[d] = image_half_[d];
-    const double* pr = pressure.data();
-    const double* de = rho.data();
-    double g[dim];
-    for (int d = 0; d < dim; ++d) g[d] = g_[d];
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : wall_energy)
-    for (std::size_t a = nf; a < n; ++a) {
-      if (offset[a + 1] == offset[a]) continue;  // no fluid neighbour: the row is empty
-      double xa[dim];
-      for (int d = 0; d < dim; ++d) xa[d] = P[dim * a + d];
-      double S = 0.0, sp = 0.0, own = 0.0;
+  for (std::size_t a = nf; a < n; ++a) {
+    if (offset[a + 1] == offset[a]) continue;  // no fluid neighbour: the row is empty
+    double xa[dim];
+    for (int d = 0; d < dim; ++d) xa[d] = P[dim * a + d];
+    double S = 0.0, sp = 0.0, own = 0.0;
 #pragma omp simd reduction(+ : S, sp, own)
-      for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
-        const std::int64_t b = index[k];
-        double r2 = 0.0, gdx = 0.0;
-        for (int d = 0; d < dim; ++d) {
-          double dd = xa[d] - P[dim * b + d];
-          if constexpr (periodic) dd = dd > Lh[d] ? dd - L[d] : (dd < -Lh[d] ? dd + L[d] : dd);
-          r2 += dd * dd;
-          gdx += g[d] * dd;
-        }
-        const double w = Shape::value_q(std::sqrt(r2) * inv_h0, norm0);
-        own += m[b] * w;
-        const double wf = b < static_cast<std::int64_t>(nf) ? w : 0.0;  // fluid neighbours only
-        S += wf;
-        sp += (pr[b] + de[b] * gdx) * wf;
+    for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
+      const std::int64_t b = index[k];
+      double r2 = 0.0, gdx = 0.0;
+      for (int d = 0; d < dim; ++d) {
+        double dd = xa[d] - P[dim * b + d];
+        if constexpr (periodic) dd = dd > Lh[d] ? dd - L[d] : (dd < -Lh[d] ? dd + L[d] : dd);
+        r2 += dd * dd;
+        gdx += g[d] * dd;
       }
-      double p, r;
-      if (extrapolated_walls_) {
-        p = S > 0.0 ? std::max(sp / S, eos_.pressure(own)) : eos_.background_pressure();
-        if (eos_.cuts_tension()) p = std::max(p, 0.0);
-        p = std::max(p, p_floor);
-        r = S > 0.0 ? eos_.density(p) : eos_.rest_density();
-      } else {
-        // Constrained particles of the Lagrangian: Eq. (20) and Eq. (34) with the tension cut (a
-        // wall does not pull on the fluid), so Eq. (24) stays -dP_int/dx for the fluid particles.
-        r = own;
-        p = wall_eos_.pressure(own);
-        wall_energy += m[a] * wall_eos_.energy_per_mass(own);
-      }
-      pressure[a] = p;
-      rho[a] = r;
-      q_[a] = p / (r * r);
-      if constexpr (viscous) {
-        // Linear extrapolation through the wall (at rest): the fluid sample sits at the mean
-        // distance dbar_f = sd/S - d_w from the wall surface, the ghost at -d_w.
-        const Point xw = x[a], nw = wall_normal_[a];
-        Point sv = Point::Zero();
-        double sd = 0.0;
-        for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
-          const std::int32_t b = index[k];
-          if (static_cast<std::size_t>(b) >= nf) continue;
-          Point dx = xw - x[b];
-          if constexpr (periodic) box_.minimum_image(dx);
-          const double r2 = dx.squaredNorm();
-          if (r2 >= r2max0) continue;
-          const double w = Shape::value(std::sqrt(r2), inv_h0, norm0);
-          sv += v[b] * w;
-          sd += (-nw.dot(dx)) * w;  // n_w . (x_f - x_w): distance of x_f from the wall particle's plane
-        }
-        const double dw = wall_distance_[a];
-        const double df = std::max(S > 0.0 ? sd / S - dw : 0.0, 0.25 * spacing_);
-        v[a] = S > 0.0 ? Point(-(dw / df) * sv / S) : Point::Zero();
-      }
+      const double w = Shape::value_q(std::sqrt(r2) * inv_h0, norm0);
+      own += m[b] * w;
+      const double wf = b < static_cast<std::int64_t>(nf) ? w : 0.0;  // fluid neighbours only
+      S += wf;
+      sp += (pr[b] + de[b] * gdx) * wf;
     }
-  }
-
-  internal_energy_ += wall_energy;  // boundary particles (summation model): part of P_int
-
-  // Velocity gradients with corrected gradients of the current configuration (Eqs. 3-4, 32) and
-  // A_a = sigma_a L_a (Eq. 31), on fluid and boundary particles.
-  if constexpr (viscous) {
-#pragma omp parallel for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) {
-      const Point xa = X[a], va = v[a];
-      const double ha = variable ? h[a] : h0_;
-      const double inv_h = 1.0 / ha, norm = kernel_norm<dim, Shape>(inv_h), r2max = 4.0 * ha * ha;
-      Mat M = Mat::Zero(), G = Mat::Zero();
+    if (static_part) own += wall_static_rho_[a];
+    double p, r;
+    if (extrapolated_walls_) {
+      p = S > 0.0 ? std::max(sp / S, eos_.pressure(own)) : eos_.background_pressure();
+      if (eos_.cuts_tension()) p = std::max(p, 0.0);
+      p = std::max(p, p_floor);
+      r = S > 0.0 ? eos_.density(p) : eos_.rest_density();
+    } else {
+      // Constrained particles of the Lagrangian: Eq. (20) and Eq. (34) with the tension cut (a
+      // wall does not pull on the fluid), so Eq. (24) stays -dP_int/dx for the fluid particles.
+      r = own;
+      p = wall_eos_.pressure(own);
+      wall_energy += m[a] * wall_eos_.energy_per_mass(own);
+    }
+    pressure[a] = p;
+    rho[a] = r;
+    q_[a] = p / (r * r);
+    if constexpr (viscous) {
+      // Linear extrapolation through the wall (at rest): the fluid sample sits at the mean
+      // distance dbar_f = sd/S - d_w from the wall surface, the ghost at -d_w.
+      const Point xw = x[a], nw = wall_normal_[a];
+      Point sv = Point::Zero();
+      double sd = 0.0;
       for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
         const std::int32_t b = index[k];
-        Point dx = xa - X[b];
+        if (static_cast<std::size_t>(b) >= nf) continue;
+        Point dx = xw - x[b];
         if constexpr (periodic) box_.minimum_image(dx);
         const double r2 = dx.squaredNorm();
-        if (r2 >= r2max) continue;
-        const double f = m[b] / rho[b] * Shape::gradient_factor(std::sqrt(r2), inv_h, norm);  // V_b dW/dr / r
-        M.noalias() -= (f * dx) * dx.transpose();           // sum_b V_b (x_b - x_a) (x) grad W_b(x_a)
-        G.noalias() += (f * (v[b] - va)) * dx.transpose();  // sum_b V_b (v_b - v_a) (x) grad W_b(x_a)
+        if (r2 >= r2max0) continue;
+        const double w = Shape::value(std::sqrt(r2), inv_h0, norm0);
+        sv += v[b] * w;
+        sd += (-nw.dot(dx)) * w;  // n_w . (x_f - x_w): distance of x_f from the wall particle's plane
       }
-      Mat grad = G, Linv = Mat::Identity();
-      if (corrected_ && std::abs(M.determinant()) > kSingularMoment) {
-        Linv = M.inverse();  // L^T = M^-1 (M symmetric)
-        grad = G * Linv;     // Eq. (32): grad v = sum_b (v_b - v_a) (x) L ghat_b = G L^T
-      }
-      grad_v_[a] = grad;
-      stress_l_[a] = viscosity_.template stress<dim>(grad) * Linv;  // sigma L, L = M^-T = M^-1
+      const double dw = wall_distance_[a];
+      const double df = std::max(S > 0.0 ? sd / S - dw : 0.0, 0.25 * spacing_);
+      v[a] = S > 0.0 ? Point(-(dw / df) * sv / S) : Point::Zero();
     }
   }
+  return wall_energy;  // boundary particles (summation model): part of P_int
+}
 
+template <int dim>
+template <class Shape, bool periodic, bool variable>
+void FluidSolver<dim>::velocity_gradient_pass()
+{
+  // Velocity gradients with corrected gradients of the current configuration (Eqs. 3-4, 32) and
+  // A_a = sigma_a L_a (Eq. 31), on fluid and boundary particles.
+  const std::size_t n = x.size();
+  const auto& rows = list_.rows();
+  const std::int64_t* offset = rows.offset.data();
+  const std::int32_t* index = rows.index.data();
+  const Point* X = x.data();
+  const double* m = mass.data();
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) {
+    const Point xa = X[a], va = v[a];
+    const double ha = variable ? h[a] : h0_;
+    const double inv_h = 1.0 / ha, norm = kernel_norm<dim, Shape>(inv_h), r2max = 4.0 * ha * ha;
+    Mat M = Mat::Zero(), G = Mat::Zero();
+    for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
+      const std::int32_t b = index[k];
+      Point dx = xa - X[b];
+      if constexpr (periodic) box_.minimum_image(dx);
+      const double r2 = dx.squaredNorm();
+      if (r2 >= r2max) continue;
+      const double f = m[b] / rho[b] * Shape::gradient_factor(std::sqrt(r2), inv_h, norm);  // V_b dW/dr / r
+      M.noalias() -= (f * dx) * dx.transpose();           // sum_b V_b (x_b - x_a) (x) grad W_b(x_a)
+      G.noalias() += (f * (v[b] - va)) * dx.transpose();  // sum_b V_b (v_b - v_a) (x) grad W_b(x_a)
+    }
+    Mat grad = G, Linv = Mat::Identity();
+    if (corrected_ && std::abs(M.determinant()) > kSingularMoment) {
+      Linv = M.inverse();  // L^T = M^-1 (M symmetric)
+      grad = G * Linv;     // Eq. (32): grad v = sum_b (v_b - v_a) (x) L ghat_b = G L^T
+    }
+    grad_v_[a] = grad;
+    stress_l_[a] = viscosity_.template stress<dim>(grad) * Linv;  // sigma L, L = M^-T = M^-1
+  }
+}
+
+template <int dim>
+template <class Shape, bool periodic, bool variable, bool viscous>
+void FluidSolver<dim>::force_pass()
+{
   // Forces on the fluid particles: Eq. (24) or (26), plus Eq. (33).
+  const std::size_t n = x.size(), nf = n_fluid_;
+  const auto& rows = list_.rows();
+  const std::int64_t* offset = rows.offset.data();
+  const std::int32_t* index = rows.index.data();
+  const double* m = mass.data();
   double power = 0.0, damp_power = 0.0;
   std::int64_t bad = -1;
   const bool damping = damping_ > 0.0 && time_ < damping_until_;
@@ -507,6 +591,7 @@ void FluidSolver<dim>::compute_impl()
   const double* hh = h.data();
   const std::int64_t nf_signed = static_cast<std::int64_t>(nf);
   const double r0_sq = n > nf ? contact_range_ * contact_range_ : 0.0;  // no walls: never touching
+  const std::uint8_t* near_wall = near_wall_.data();
   double contact_energy = 0.0;
 #pragma omp parallel for schedule(static) reduction(+ : power, damp_power, contact_energy) reduction(max : bad)
   for (std::size_t a = 0; a < nf; ++a) {
@@ -516,35 +601,45 @@ void FluidSolver<dim>::compute_impl()
     const double ha = variable ? hh[a] : h0_;
     const double inv_ha = 1.0 / ha, norm_a = kernel_norm<dim, Shape>(inv_ha);
     // Pressure forces, branch-free over the row (grad W = 0 beyond the support): a_a = -T_a / m_a.
+    // The wall-contact terms are evaluated only for a particle that the density pass found within
+    // r0 of a boundary particle (elsewhere they add exact zeros).
     double a0 = 0.0, a1 = 0.0, a2 = 0.0, phi = 0.0;
+    auto pair_sum = [&](auto with_contact) {
 #pragma omp simd reduction(+ : a0, a1, a2, phi)
-    for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
-      const std::int64_t b = index[k];
-      double dd[dim], r2 = 0.0;
-      for (int d = 0; d < dim; ++d) {
-        dd[d] = xa[d] - P[dim * b + d];
-        if constexpr (periodic) dd[d] = dd[d] > Lh[d] ? dd[d] - L[d] : (dd[d] < -Lh[d] ? dd[d] + L[d] : dd[d]);
-        r2 += dd[d] * dd[d];
+      for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
+        const std::int64_t b = index[k];
+        double dd[dim], r2 = 0.0;
+        for (int d = 0; d < dim; ++d) {
+          dd[d] = xa[d] - P[dim * b + d];
+          if constexpr (periodic) dd[d] = dd[d] > Lh[d] ? dd[d] - L[d] : (dd[d] < -Lh[d] ? dd[d] + L[d] : dd[d]);
+          r2 += dd[d] * dd[d];
+        }
+        const double r = std::sqrt(r2);
+        double c;
+        if constexpr (!variable) {
+          c = m[b] * (qa + qq[b]) * Shape::gradient_factor_q(r * inv_ha, inv_ha, norm_a);  // Eq. (24)
+        } else {
+          const double inv_hb = 1.0 / hh[b];
+          c = m[b] * (qa * Shape::gradient_factor_q(r * inv_ha, inv_ha, norm_a) +
+                      qq[b] * Shape::gradient_factor_q(r * inv_hb, inv_hb, kernel_norm<dim, Shape>(inv_hb)));  // Eq. (26)
+        }
+        if constexpr (decltype(with_contact)::value) {
+          // Wall contact (boundary neighbours closer than r0 only): a_a += D (s^12 - s^4) / r^2 (x_a - x_b).
+          const bool touching = b >= nf_signed && r2 < r0_sq;
+          const double rs = std::max(r, 1e-3 * contact_range_), sr = contact_range_ / rs;
+          const double s2 = sr * sr, s4 = s2 * s2, s12 = s4 * s4 * s4;
+          c -= touching ? contact_strength_ * (s12 - s4) / (rs * rs) : 0.0;
+          phi += touching ? s12 / 12.0 - s4 / 4.0 + 1.0 / 6.0 : 0.0;
+        }
+        a0 -= c * dd[0];
+        a1 -= c * dd[1];
+        if constexpr (dim == 3) a2 -= c * dd[dim - 1];
       }
-      const double r = std::sqrt(r2);
-      double c;
-      if constexpr (!variable) {
-        c = m[b] * (qa + qq[b]) * Shape::gradient_factor_q(r * inv_ha, inv_ha, norm_a);  // Eq. (24)
-      } else {
-        const double inv_hb = 1.0 / hh[b];
-        c = m[b] * (qa * Shape::gradient_factor_q(r * inv_ha, inv_ha, norm_a) +
-                    qq[b] * Shape::gradient_factor_q(r * inv_hb, inv_hb, kernel_norm<dim, Shape>(inv_hb)));  // Eq. (26)
-      }
-      // Wall contact (boundary neighbours closer than r0 only): a_a += D (s^12 - s^4) / r^2 (x_a - x_b).
-      const bool touching = b >= nf_signed && r2 < r0_sq;
-      const double rs = std::max(r, 1e-3 * contact_range_), sr = contact_range_ / rs;
-      const double s2 = sr * sr, s4 = s2 * s2, s12 = s4 * s4 * s4;
-      c -= touching ? contact_strength_ * (s12 - s4) / (rs * rs) : 0.0;
-      phi += touching ? s12 / 12.0 - s4 / 4.0 + 1.0 / 6.0 : 0.0;
-      a0 -= c * dd[0];
-      a1 -= c * dd[1];
-      if constexpr (dim == 3) a2 -= c * dd[dim - 1];
-    }
+    };
+    if (variable || near_wall[a])
+      pair_sum(std::true_type{});
+    else
+      pair_sum(std::false_type{});
     contact_energy += m[a] * contact_strength_ * phi;
     Point total;
     total[0] = a0;
@@ -699,7 +794,7 @@ std::size_t FluidSolver<dim>::bytes_per_particle() const
   auto cap = [](const auto& vec) { return vec.capacity() * sizeof(typename std::decay_t<decltype(vec)>::value_type); };
   const std::size_t state = cap(x) + cap(v) + cap(acc) + cap(mass) + cap(rho) + cap(pressure) + cap(h) + cap(id) +
                             cap(x_build_) + cap(shift_) + cap(q_) + cap(omega_) + cap(rho_h_) +
-                            cap(stress_l_) + cap(grad_v_);
+                            cap(stress_l_) + cap(grad_v_) + cap(wall_static_rho_) + cap(near_wall_);
   const std::size_t scratch = cap(scratch_point_) + cap(scratch_scalar_) + cap(scratch_id_) + cap(scratch_mat_);
   return (state + scratch + list_.bytes()) / n;
 }

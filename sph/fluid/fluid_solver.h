@@ -149,10 +149,23 @@ class FluidSolver {
   std::vector<std::int64_t> id;
 
  private:
+  // compute_impl: the force passes of a step, in order (named steps below).
   template <class Shape, bool periodic, bool variable, bool viscous>
   void compute_impl();
   template <class Shape, bool periodic, bool variable>
+  void solve_density();
+  template <class Shape, bool periodic, bool variable>
   bool density_pass(double h_valid);
+  template <bool variable>
+  double pressure_pass();
+  template <class Shape, bool periodic, bool viscous>
+  double wall_pass();
+  template <class Shape, bool periodic>
+  void compute_wall_static_density();
+  template <class Shape, bool periodic, bool variable>
+  void velocity_gradient_pass();
+  template <class Shape, bool periodic, bool variable, bool viscous>
+  void force_pass();
   void select_kernels();
   void update_neighbour_list(bool force);
   void reorder();
@@ -173,8 +186,15 @@ class FluidSolver {
   Point g_ = Point::Zero();
   TimeStepLimits limits_;
 
+  // Neighbour-list state (with x, the particle order, reorders_ and steps_since_reorder_): the rows
+  // are rebuilt from x_build_ (the fluid positions of the last build, wrapped) and list_'s radius;
+  // max_disp2_ = max |x - x_build|^2 decides the next build.
   NeighbourList<dim> list_;
-  std::vector<Point> x_build_, shift_;
+  BoundaryRows boundary_rows_ = BoundaryRows::all_neighbours;  ///< partners_only for inviscid walls
+  std::vector<Point> x_build_;   ///< fluid particles at the last build
+  std::vector<Point> shift_;     ///< periodic wraps added to x (periodic runs)
+  std::vector<double> wall_static_rho_;  ///< boundary: sum over boundary neighbours m_b W (partners_only)
+  std::vector<std::uint8_t> near_wall_;  ///< fluid: a boundary particle within r0 at the last density pass
   std::vector<double> q_;        ///< p / (Omega rho^2): the per-particle factor of Eqs. (24)/(26)
   std::vector<double> omega_;    ///< Omega_a of Eq. (27) (variable h)
   std::vector<double> rho_h_;    ///< rho_a(t0) h_a(t0)^d of Eq. (25) (variable h)

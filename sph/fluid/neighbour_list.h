@@ -66,6 +66,14 @@ struct PeriodicBox {
   }
 };
 
+/// What the rows of rigid boundary particles (a >= n_partners) hold.
+enum class BoundaryRows {
+  all_neighbours,  ///< every particle within r_list (boundary particles that need their boundary
+                   ///< neighbours too: the corrected velocity gradient of a viscous wall)
+  partners_only,   ///< only the partners b < n_partners (fluid) within r_list, in the same order:
+                   ///< the boundary-boundary part of a static wall does not change between builds
+};
+
 template <int dim>
 class NeighbourList {
  public:
@@ -74,21 +82,51 @@ class NeighbourList {
   /// Rebuilds the rows for radius r_list. Rows of particles a >= n_partners (rigid boundary
   /// particles) are kept only when they hold at least one partner b < n_partners (a fluid
   /// particle), and are left empty otherwise; pass n_partners = x.size() to keep every row.
+  /// `boundary` says whether a kept boundary row lists its boundary neighbours too.
   /// Periodic positions must already be wrapped into the box. Throws std::runtime_error when a
   /// periodic length is below 2 r_list (minimum image ambiguous).
-  void build(const std::vector<Point>& x, double r_list, const PeriodicBox<dim>& box, std::size_t n_partners);
+  void build(const std::vector<Point>& x, double r_list, const PeriodicBox<dim>& box, std::size_t n_partners,
+             BoundaryRows boundary = BoundaryRows::all_neighbours);
 
+  // The list's state: the rows are a deterministic function of the positions they were built from,
+  // (radius, box, n_partners, boundary), so a restart that saves the build positions (the solver's
+  // x_build) and these values rebuilds the same rows bit for bit; builds() is a counter only.
   const NeighbourRows& rows() const { return rows_; }
   double radius() const { return radius_; }
   std::size_t builds() const { return builds_; }
+  std::size_t n_partners() const { return n_partners_; }
+  BoundaryRows boundary_rows() const { return boundary_; }
   std::size_t bytes() const;
 
  private:
+  /// The cell grid of one build: cells of edge >= r_list / 2, periodic axes tiled exactly.
+  struct Grid {
+    Point lo, cell;
+    std::array<std::int64_t, dim> ncell{}, stride{};
+    std::int64_t total = 0;
+    std::array<std::int64_t, dim> cell_of(const Point& p) const;
+    std::int64_t flat(const std::array<std::int64_t, dim>& c) const;
+  };
+  // The named steps of build().
+  void make_grid(const std::vector<Point>& x, const PeriodicBox<dim>& box);
+  void bin_particles(const std::vector<Point>& x);
+  void mark_cells_near_partners(const PeriodicBox<dim>& box);
+  std::vector<std::size_t> split_by_work(int threads, std::size_t& work_total) const;
+  void reserve_buffers(int threads, std::size_t last_entries, std::size_t work_total);
+  void fill_row(std::size_t i, const std::vector<Point>& x, const PeriodicBox<dim>& box,
+                std::vector<std::int32_t>& buf) const;
+  void fill_rows(const std::vector<Point>& x, const PeriodicBox<dim>& box, int threads,
+                 const std::vector<std::size_t>& split, std::size_t work_total);
+
   NeighbourRows rows_;
   double radius_ = 0.0;
   std::size_t builds_ = 0;
+  std::size_t n_partners_ = 0;
+  BoundaryRows boundary_ = BoundaryRows::all_neighbours;
+  Grid grid_;
   // Persistent work arrays (no allocation once their capacity is reached).
   std::vector<std::int64_t> cell_start_, fill_;
+  std::vector<std::int64_t> partner_end_;  ///< per cell: end of its partners in sorted_ (partners_only)
   std::vector<std::int64_t> point_cell_;
   std::vector<std::int32_t> sorted_;
   std::vector<double> xs_;                           ///< positions in cell order
