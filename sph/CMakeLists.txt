@@ -8,8 +8,7 @@ if(SPHFEM_WITH_FLUIDS)
   # The fluid pair loops are vectorised with `omp simd`; sqrt vectorises only without errno, and
   # GCC 12 if-converts their selects (kernel cut-off, minimum image) only without trapping math:
   # with it the loops stayed scalar (docs/method.md, fluid performance).
-  set_source_files_properties(fluid/fluid_solver.cpp fluid/neighbour_list.cpp PROPERTIES COMPILE_OPTIONS
-                              "-fno-math-errno;-fno-trapping-math")
+  set_source_files_properties(fluid/fluid_solver.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 endif()
 target_include_directories(sphfem_sph PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sphfem_sph PUBLIC sphfem_verification sphfem_cases sphfem_io sphfem_materials OpenMP::OpenMP_CXX Eigen3::Eigen fmt::fmt

@@ -12,6 +12,7 @@
 #include "cases/case_reader.h"
 #include "cases/scene.h"
 #include "sph/fluid/fluid_solver.h"
+#include "sph/fluid/kernel_shape.h"
 
 using namespace sphfem;
 using sph::fluid::FluidSolver;
@@ -142,4 +143,38 @@ TEST(FluidViscosity, ForcesDissipateTheViscousPower)
     EXPECT_GT(dissipation, 0.0);
     EXPECT_NEAR(power, -dissipation, 1e-11 * scale) << sm;
   }
+}
+
+// Inviscid walls keep only their fluid neighbours in their rows and add the boundary-boundary part
+// of Eq. (20) from a sum made once (the walls do not move): the boundary density must still be
+// Eq. (20) over every particle within the support, here summed by brute force. Tolerance: the two
+// are the same ~30 positive terms summed in another order, round-off 30 eps ~ 7e-15 relative; 1e-13.
+TEST(FluidWalls, BoundaryDensityIsTheFullSummation)
+{
+  const std::string text =
+      "[case]\nphysics = \"fluid\"\ndimension = 2\n[domain]\nsize = [1.0, 1.0, 0.0]\nwalls = \"open_top\"\n"
+      "[fluid]\nblock_size = [0.4, 0.6, 0.0]\ndensity = 1000.0\nsound_speed = 20.0\ntension = \"cut\"\n"
+      "[discretisation]\nspacing = 0.04\n[initial]\nposition_jitter = 0.2\nseed = 2\n"
+      "[body]\ngravity = [0.0, -9.81, 0.0]\n[time]\nend = 1.0\ncourant = 0.25\n[output]\ninterval = 0.1\n"
+      "[sph]\nkernel = \"wendland_c2\"\n";
+  CaseReader r = CaseReader::from_string(text, "test_fluid_walls.toml");
+  using sph::fluid::BoundaryRows;
+  using Shape = sph::fluid::WendlandC2Shape<2>;
+  const Scene scene = load_scene(r);
+  FluidSolver<2> s(scene);
+  ASSERT_EQ(s.neighbour_list().boundary_rows(), BoundaryRows::partners_only);
+  const auto& rows = s.neighbour_list().rows();
+  const double h = s.smoothing_length(), inv_h = 1.0 / h, norm = sph::fluid::kernel_norm<2, Shape>(inv_h);
+  std::size_t checked = 0;
+  for (std::size_t a = s.n_fluid(); a < s.size(); ++a) {
+    if (rows.row_size(a) == 0) continue;  // no fluid neighbour: not updated
+    for (std::int64_t k = rows.offset[a]; k < rows.offset[a + 1]; ++k)
+      ASSERT_LT(static_cast<std::size_t>(rows.index[k]), s.n_fluid()) << "boundary row " << a << " lists a boundary particle";
+    double rho = 0.0;
+    for (std::size_t b = 0; b < s.size(); ++b)
+      rho += s.mass[b] * Shape::value_q((s.x[a] - s.x[b]).norm() * inv_h, norm);
+    EXPECT_NEAR(s.rho[a], rho, 1e-13 * rho) << a;
+    ++checked;
+  }
+  EXPECT_GT(checked, 50u);  // the floor and the two side walls next to the column
 }

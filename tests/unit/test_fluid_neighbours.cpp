@@ -175,3 +175,35 @@ TEST(FluidMortonOrder, IsAPermutationThatImprovesLocality)
   std::vector<Eigen::Vector3d> z(x.begin(), x.begin() + 3000);
   EXPECT_LT(mean_gap(y), 0.2 * mean_gap(z));
 }
+
+// BoundaryRows::partners_only: the fluid rows are those of all_neighbours, and a kept boundary row is
+// the all_neighbours row with its boundary particles left out, in the same order (the wall pass sums
+// over it in that order); at 1 and 3 threads.
+TEST(FluidNeighbourList, PartnersOnlyBoundaryRows)
+{
+  auto x = cloud<3>(3000, 1.0, 7);
+  for (std::size_t i = 0; i < 600; ++i) x[i][0] *= 0.3;  // "fluid" [0, 600) in a slab, boundary everywhere
+  PeriodicBox<3> box;
+  const int saved = omp_get_max_threads();
+  for (int threads : {1, 3}) {
+    omp_set_num_threads(threads);
+    NeighbourList<3> all, partners;
+    all.build(x, 0.12, box, 600, BoundaryRows::all_neighbours);
+    partners.build(x, 0.12, box, 600, BoundaryRows::partners_only);
+    EXPECT_EQ(partners.boundary_rows(), BoundaryRows::partners_only);
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      const auto& ra = all.rows();
+      std::vector<std::int32_t> expected(ra.index.begin() + ra.offset[i], ra.index.begin() + ra.offset[i + 1]);
+      if (i >= 600)
+        expected.erase(std::remove_if(expected.begin(), expected.end(), [](std::int32_t j) { return j >= 600; }),
+                       expected.end());
+      const auto& rp = partners.rows();
+      const std::vector<std::int32_t> got(rp.index.begin() + rp.offset[i], rp.index.begin() + rp.offset[i + 1]);
+      ASSERT_EQ(got, expected) << i << " (" << threads << " threads)";
+      kept += i >= 600 && !got.empty();
+    }
+    EXPECT_GT(kept, 100u) << threads;  // boundary particles next to the slab
+  }
+  omp_set_num_threads(saved);
+}
