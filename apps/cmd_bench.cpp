@@ -39,6 +39,7 @@ struct BenchArgs {
   int repeat = 3;
   std::string out = "outputs/bench";
   std::vector<std::string> sets;
+  bool targets = false;  ///< --targets: the named configurations of issue 13 item 3 instead
 };
 
 /// What each solver is timed on and in which unit.
@@ -77,13 +78,14 @@ std::string self_executable()
 
 /// One child run; returns the solver's summary.json entry.
 nlohmann::json run_once(const std::string& exe, const BenchArgs& a, const SolverBench& sb, const std::string& dir,
-                        double h, int threads)
+                        double h, int threads, const std::vector<std::string>& extra_sets = {})
 {
   std::string cmd = fmt::format("OMP_NUM_THREADS={} '{}' run '{}' --solver {} --out '{}' --quiet --threads {} "
                                 "--max-steps {} --set discretisation.spacing={} --set output.vtu=false",
                                 threads, exe, sb.case_file, sb.run_solver, dir, threads, a.steps, h);
   if (sb.case_file == a.case_file)
     for (const auto& s : a.sets) cmd += fmt::format(" --set '{}'", s);
+  for (const auto& s : extra_sets) cmd += fmt::format(" --set '{}'", s);
   const int rc = std::system(cmd.c_str());
   if (rc != 0) throw std::runtime_error(fmt::format("bench: run failed ({}): {}", rc, cmd));
   return io::read_json_or_empty(dir + "/summary.json")[sb.run_solver];
@@ -188,6 +190,68 @@ void bench(const BenchArgs& a)
   fmt::print("bench: wrote {}/bench.json\n", a.out);
 }
 
+/// The named per-step configurations of issue 13 item 3 and their targets (2 threads, fastest of
+/// --repeat runs of --steps steps): what a change to the step's speed is judged on.
+struct TargetConfig {
+  std::string name, solver, case_file;
+  double spacing;
+  std::vector<std::string> sets;
+  double target_ns;
+};
+
+void bench_targets(const BenchArgs& a)
+{
+  const std::vector<TargetConfig> configs = {
+      {"TL-SPH neo-Hookean, cylinder 0.04 m, sph.smoothing_ratio = 1.2", "sph",
+       "cases/oscillating_cylinder/case.toml", 0.04, {"sph.smoothing_ratio=1.2"}, 100.0},
+      {"TL-SPH J2, Taylor bar R/5 (shipped)", "sph", "cases/taylor_bar/case.toml", 0.00064, {}, 150.0},
+      {"FE neo-Hookean, cylinder 0.04 m", "fem", "cases/oscillating_cylinder/case.toml", 0.04, {}, 250.0},
+  };
+  const std::string exe = self_executable();
+  io::make_directories(a.out);
+  fmt::print("sphfem bench --targets on {} ({}), 2 threads, fastest of {} runs of {} steps\n",
+             io::machine_description(), io::compiler_description(), a.repeat, a.steps);
+  fmt::print("{:<62} {:>8} {:>6} {:>10} {:>10} {:>6}\n", "configuration", "units", "nbrs", "ns/unit", "target",
+             "met");
+  nlohmann::json rows = nlohmann::json::array();
+  for (std::size_t i = 0; i < configs.size(); ++i) {
+    const TargetConfig& c = configs[i];
+    if (!solver_built(c.solver)) {
+      fmt::print("{}: skipped (not in this build)\n", c.name);
+      continue;
+    }
+    BenchArgs ca = a;
+    ca.case_file = c.case_file;
+    ca.sets.clear();
+    SolverBench sb = solver_bench(ca, c.solver);
+    const std::string dir = fmt::format("{}/target{}", a.out, i);
+    std::vector<double> all;
+    nlohmann::json best;
+    for (int rep = 0; rep < a.repeat; ++rep) {
+      const nlohmann::json s = run_once(exe, ca, sb, dir, c.spacing, 2, c.sets);
+      all.push_back(s.value(sb.ns_key, 0.0));
+      if (best.is_null() || all.back() < best.value(sb.ns_key, 0.0)) best = s;
+    }
+    const double ns = best.value(sb.ns_key, 0.0);
+    const long units = c.solver == "fem" ? best.value("n_elements", 0L) : best.value("n_nodes", 0L);
+    fmt::print("{:<62} {:>8} {:>6.1f} {:>10.1f} {:>10.0f} {:>6}\n", c.name, units, best.value("neighbours_mean", 0.0),
+               ns, c.target_ns, ns <= c.target_ns ? "yes" : "no");
+    rows.push_back({{"configuration", c.name}, {"solver", c.solver}, {"case", c.case_file}, {"spacing_m", c.spacing},
+                    {"sets", c.sets}, {"threads", 2}, {"units", units}, {"unit", sb.unit},
+                    {"neighbours_mean", best.value("neighbours_mean", 0.0)}, {"ns_per_unit_step", ns},
+                    {"ns_per_unit_step_all_runs", all}, {"cpu_ns_per_unit_step", best.value("cpu_" + sb.ns_key, 0.0)},
+                    {"target_ns", c.target_ns}, {"met", ns <= c.target_ns}});
+  }
+  nlohmann::json j;
+  j["machine"] = io::machine_description();
+  j["compiler"] = io::compiler_description();
+  j["steps"] = a.steps;
+  j["repeat"] = a.repeat;
+  j["targets"] = rows;
+  io::write_json_atomic(a.out + "/bench_targets.json", j);
+  fmt::print("bench: wrote {}/bench_targets.json\n", a.out);
+}
+
 }  // namespace
 
 void add_bench_command(CLI::App& app)
@@ -212,7 +276,9 @@ void add_bench_command(CLI::App& app)
       ->capture_default_str();
   cmd->add_option("--out", args->out, "output directory")->capture_default_str();
   cmd->add_option("--set", args->sets, "override a solid-case key for every sph / fem run (repeatable)");
-  cmd->callback([args] { bench(*args); });
+  cmd->add_flag("--targets", args->targets,
+                "only the named per-step configurations of issue 13 item 3 against their targets (2 threads)");
+  cmd->callback([args] { args->targets ? bench_targets(*args) : bench(*args); });
 }
 
 }  // namespace sphfem::app

@@ -138,8 +138,9 @@ BENCHMARK_CAPTURE(BM_TL_Step, neo_hookean, std::string("neo_hookean"))
     ->Args({30, 13});
 BENCHMARK_CAPTURE(BM_TL_Step, j2_plasticity, std::string("j2_plasticity"))->Args({30, 12})->Args({30, 13});
 
-// The same step composed by hand from the core loops only, as a build without the optional
-// passes would run it: BM_TL_Step/neo_hookean/30 must match it within noise (skip-cost check).
+// The same step composed by hand from the core passes only (four fork/joins), as a build without
+// the optional passes would run it: BM_TL_Step/neo_hookean/30 (the fused step, one parallel region,
+// sph/total_lagrangian.cpp fused_step) must be no slower (skip-cost check).
 static void BM_TL_CorePassesOnly(benchmark::State& state)
 {
   with_solid("neo_hookean", state, [&](auto& solid, const auto& nodes) {

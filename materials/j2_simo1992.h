@@ -82,7 +82,10 @@ class J2Plasticity {
 
   /// Stress, energy and dissipation at F from the history at t_n; writes the history at t_{n+1}.
   /// `updated` may alias `old`.
-  StressResponse evaluate(const Mat3& F, const History& old, History& updated) const
+  /// Always inlined (as neo_hookean.h): an out-of-line copy is compiled in whichever translation
+  /// unit the linker keeps, with that unit's inlining and FMA-contraction choices, so its rounding
+  /// changed with unrelated edits to its callers; inlined, the stress stays in registers too.
+  SPHFEM_ALWAYS_INLINE StressResponse evaluate(const Mat3& F, const History& old, History& updated) const
   {
     const Mat3 I = Mat3::Identity();
     const Mat3 Hd = F - I;
@@ -164,10 +167,15 @@ class J2Plasticity {
   }
 
   /// b̄e_tr - I = J^{-2/3} (b - I) + (J^{-2/3} - 1) I with b - I = H + H^T + H H^T + F (C_p^{-1} - I) F^T.
-  static Mat3 trial_deviation(const Mat3& F, const Mat3& Hd, double Jm23, double Jm23m1, const History& h)
+  /// A particle that never yielded has C_p^{-1} - I = 0 exactly: its F G F^T (two 3x3 products,
+  /// most of this function) is skipped, which leaves b - I bitwise the same (adding a zero).
+  SPHFEM_ALWAYS_INLINE static Mat3 trial_deviation(const Mat3& F, const Mat3& Hd, double Jm23, double Jm23m1,
+                                                   const History& h)
   {
     const Mat3& G = h.inverse_plastic_metric_deviation;
-    Mat3 B = Jm23 * (Hd + Hd.transpose() + Hd * Hd.transpose() + F * G * F.transpose());
+    Mat3 b = Hd + Hd.transpose() + Hd * Hd.transpose();
+    if (!(G.array() == 0.0).all()) b += F * G * F.transpose();
+    Mat3 B = Jm23 * b;
     B.diagonal().array() += Jm23m1;
     return B;
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -64,6 +65,19 @@ ReferenceGradients<dim> compute_reference_gradients(const std::vector<Eigen::Mat
     throw std::runtime_error(fmt::format("corrected gradients: particle {} has a singular moment matrix "
                                          "(too few neighbours in its support; increase sph.smoothing_ratio)",
                                          bad));
+  // The 16-bit neighbour deltas, when every row's neighbours lie within 32767 of it in node order.
+  bool fits = true;
+  for (std::size_t a = 0; a < n && fits; ++a)
+    for (std::int64_t k = rows.offset[a]; k < rows.offset[a + 1]; ++k) {
+      const std::int64_t d = static_cast<std::int64_t>(rows.index[k]) - static_cast<std::int64_t>(a);
+      if (d < std::numeric_limits<std::int16_t>::min() || d > std::numeric_limits<std::int16_t>::max()) fits = false;
+    }
+  if (fits) {
+    rg.index_delta.resize(rows.index.size());
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::int64_t k = rows.offset[a]; k < rows.offset[a + 1]; ++k)
+        rg.index_delta[k] = static_cast<std::int16_t>(rows.index[k] - static_cast<std::int32_t>(a));
+  }
   return rg;
 }
 

@@ -51,6 +51,10 @@ struct ReferenceGradients {
   std::vector<double> volume;        ///< V_b, the reference volumes the gradients were built with
   std::vector<Mat> correction;       ///< L_a = M_a^{-T} (Eq. 4; identity when uncorrected)
   std::vector<Vec> self_sum;         ///< s_a = sum_{b != a} ghat_ab (the self term is -s_a)
+  /// rows.index again as 16-bit deltas b - a, what the two neighbour passes of the step read: their
+  /// pair stream drops from 8 to 6 bytes (index + kernel_factor). Empty when some |b - a| exceeds
+  /// 32767 (a node ordering with far neighbours): the passes then read rows.index.
+  std::vector<std::int16_t> index_delta;
 
   /// g_b(X_a) for the k-th entry of row a, materialised (tests, diagnostics).
   Vec gradient(std::size_t a, std::int64_t k, const std::vector<Vec>& X) const
@@ -77,7 +81,7 @@ struct ReferenceGradients {
     return rows.offset.size() * sizeof(std::int64_t) + rows.index.size() * sizeof(std::int32_t) +
            kernel_factor.size() * sizeof(GradientScalar) + volume.size() * sizeof(double) +
            correction.size() * sizeof(Mat) +
-           self_sum.size() * sizeof(Vec);
+           self_sum.size() * sizeof(Vec) + index_delta.size() * sizeof(std::int16_t);
   }
 };
 

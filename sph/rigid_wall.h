@@ -57,29 +57,35 @@ class RigidWall {
   std::size_t enforce(std::vector<Point>& x, std::vector<Point>& v, const std::vector<char>* held = nullptr) const
   {
     const std::size_t n = x.size();
+    const char* h = held ? held->data() : nullptr;
     std::size_t contacts = 0;
 #pragma omp parallel for schedule(static) reduction(+ : contacts)
-    for (std::size_t a = 0; a < n; ++a) {
-      const double g = gap(x[a]);
-      if (held && (*held)[a]) {
-        x[a] -= g * n_;
-        v[a] -= v[a].dot(n_) * n_;
-        ++contacts;
-        continue;
-      }
-      if (g >= 0.0) continue;
-      x[a] -= g * n_;
-      // An axis-aligned plane (the usual case) lands the particle exactly on it; for an oblique
-      // one the projection can leave a rounding-size gap < 0: step to the body side until it reads >= 0.
-      double nudge = 4.0 * std::numeric_limits<double>::epsilon() * (x[a].template lpNorm<Eigen::Infinity>() +
-                                                                     p_.template lpNorm<Eigen::Infinity>());
-      for (int it = 0; it < 60 && gap(x[a]) < 0.0; ++it, nudge *= 2.0) x[a] += nudge * n_;
-      const double vn = v[a].dot(n_);
-      if (vn < 0.0) v[a] -= vn * n_;
-      ++contacts;
-    }
+    for (std::size_t a = 0; a < n; ++a) contacts += enforce_at(x[a], v[a], h && h[a]);
     return contacts;
   }
+
+  /// The same for one particle (the fused TL-SPH step calls it inside its drift loop); `held`:
+  /// kept on the plane (bilateral). Returns whether it acted.
+  bool enforce_at(Point& x, Point& v, bool held) const
+  {
+    const double g = gap(x);
+    if (held) {
+      x -= g * n_;
+      v -= v.dot(n_) * n_;
+      return true;
+    }
+    if (g >= 0.0) return false;
+    x -= g * n_;
+    // An axis-aligned plane (the usual case) lands the particle exactly on it; for an oblique
+    // one the projection can leave a rounding-size gap < 0: step to the body side until it reads >= 0.
+    double nudge = 4.0 * std::numeric_limits<double>::epsilon() *
+                   (x.template lpNorm<Eigen::Infinity>() + p_.template lpNorm<Eigen::Infinity>());
+    for (int it = 0; it < 60 && gap(x) < 0.0; ++it, nudge *= 2.0) x += nudge * n_;
+    const double vn = v.dot(n_);
+    if (vn < 0.0) v -= vn * n_;
+    return true;
+  }
+
 
  private:
   Point p_ = Point::Zero(), n_ = Point::Zero();

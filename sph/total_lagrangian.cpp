@@ -26,12 +26,12 @@ namespace {
 /// w_k = f_k (X_a - X_b) (ReferenceGradients::kernel_gradient), on padded reference positions.
 /// Each entry is dim packet FMAs. Four partial sums (entries k mod 4) keep 4 dim independent FMA
 /// chains in flight: with one chain the loop runs at the FMA latency (4 cycles a pair), 2.3x slower.
-template <class Out, class In, class PaddedVec>
-SPHFEM_ALWAYS_INLINE Out row_gather(std::int64_t begin, std::int64_t end, const std::int32_t* index,
+template <class Out, class Index, class In, class PaddedVec>
+SPHFEM_ALWAYS_INLINE Out row_gather(std::int64_t begin, std::int64_t end, const Index& index,
                                     const GradientScalar* f, const PaddedVec* X, const PaddedVec& Xa, const In* in)
 {
   constexpr int dim = In::ColsAtCompileTime == 1 ? Out::ColsAtCompileTime : In::ColsAtCompileTime;
-  auto add = [&](Out& acc, std::int64_t k) {
+  auto add = [&](Out& acc, std::int64_t k) __attribute__((always_inline)) {
     const std::int32_t b = index[k];
     const PaddedVec w = static_cast<double>(f[k]) * (Xa - X[b]);  // w_ab, padding lanes 0
     const In& v = in[b];
@@ -52,6 +52,30 @@ SPHFEM_ALWAYS_INLINE Out row_gather(std::int64_t begin, std::int64_t end, const 
   }
   for (; k < end; ++k) add(s0, k);
   return (s0 + s1) + (s2 + s3);
+}
+
+/// The neighbour b of entry k: rows.index[k], or a + index_delta[k] (corrected_gradient.h), the
+/// same b either way (so the same sums); the delta form streams 2 bytes per pair instead of 4.
+struct Index32 {
+  const std::int32_t* index;
+  SPHFEM_ALWAYS_INLINE std::int32_t operator[](std::int64_t k) const { return index[k]; }
+};
+struct Index16 {
+  const std::int16_t* delta;
+  std::int32_t a;
+  SPHFEM_ALWAYS_INLINE std::int32_t operator[](std::int64_t k) const { return a + delta[k]; }
+};
+
+/// row_gather over row a of the reference gradients, with the 16-bit deltas when they were built.
+template <class Out, int dim, class In, class PaddedVec>
+SPHFEM_ALWAYS_INLINE Out reference_row_gather(const ReferenceGradients<dim>& g, std::size_t a, const PaddedVec* X,
+                                              const In* in)
+{
+  const std::int64_t begin = g.rows.offset[a], end = g.rows.offset[a + 1];
+  const GradientScalar* f = g.kernel_factor.data();
+  if (!g.index_delta.empty())
+    return row_gather<Out>(begin, end, Index16{g.index_delta.data(), static_cast<std::int32_t>(a)}, f, X, X[a], in);
+  return row_gather<Out>(begin, end, Index32{g.rows.index.data()}, f, X, X[a], in);
 }
 
 }  // namespace
@@ -127,15 +151,46 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
 
 template <int dim, class Law>
 template <bool with_energy>
+SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t a, bool commit, double& energy,
+                                                                    double& dissipation, std::int64_t& bad)
+{
+  // Eq. (16), F_a = sum_b x_b (x) g_b(X_a), written with the displacement u = x - X and the
+  // plain gradients ghat_ab = V_b w_ab (corrected_gradient.h):
+  //   F_a = I + [ sum_b (u_b - u_a) (x) ghat_ab ] L_a^T
+  //       = I + [ sum_b (V_b u_b) (x) w_ab - u_a (x) s_a ] L_a^T,
+  // using sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4, to rounding: L_a was built from the
+  // stored factors) and s_a = sum_b ghat_ab. Per pair this is dim packet FMAs on the padded
+  // column y_b = V_b u_b; the self term has w_aa = 0. Affine motions still give F exactly, and
+  // the round-off scales with |u| instead of |x|.
+  const PaddedMat A = reference_row_gather<PaddedMat>(grad_, a, reference_position_.data(), weighted_displacement_.data());
+  const Point& Xa = nodes_.X[a];
+  const Mat Fa = Mat::Identity() +
+                 (A.template topRows<dim>() - (x[a] - Xa) * grad_.self_sum[a].transpose()) * grad_.correction[a].transpose();
+  F[a] = Fa;
+  const Mat3 F3 = materials::embed_plane_strain<dim>(Fa);
+  materials::StressResponse r;
+  if constexpr (Law::has_history)  // in place on commit (the law allows aliasing): no copy, no swap
+    r = law_.evaluate(F3, history_[a], commit ? history_[a] : history_new_[a]);
+  else {
+    History h;
+    r = law_.evaluate(F3, h, h);
+  }
+  set_stress(a, materials::restrict_plane_strain<dim>(r.P));  // Eq. (18)
+  const double V = nodes_.volume[a];
+  if constexpr (with_energy) energy += V * r.energy_density;
+  dissipation += V * r.dissipation_density;
+  // Both laws return a NaN stress for det F <= 0 or a non-finite F.
+  if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
+  // (A per-particle stable-step reduction, e.g. min_a of a wave-speed bound, belongs here: r and
+  // F3 are in registers; add its variable to the reductions of the two parallel regions that call this.)
+}
+
+template <int dim, class Law>
+template <bool with_energy>
 double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
 {
   const std::size_t n = x.size();
-  const auto& rows = grad_.rows;
-  const GradientScalar* f = grad_.kernel_factor.data();
-  const PaddedVec* Xp = reference_position_.data();
   const double* V = nodes_.volume.data();
-  const std::int64_t* offset = rows.offset.data();
-  const std::int32_t* index = rows.index.data();
   const Point* X = nodes_.X.data();
   PaddedVec* y = weighted_displacement_.data();
   double energy = 0.0, dissipation = 0.0;
@@ -146,40 +201,11 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
     for (std::size_t a = 0; a < n; ++a) y[a].template head<dim>() = V[a] * (x[a] - X[a]);
     // (implicit barrier: row a reads y_b of every neighbour)
 #pragma omp for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) {
-      // Eq. (16), F_a = sum_b x_b (x) g_b(X_a), written with the displacement u = x - X and the
-      // plain gradients ghat_ab = V_b w_ab (corrected_gradient.h):
-      //   F_a = I + [ sum_b (u_b - u_a) (x) ghat_ab ] L_a^T
-      //       = I + [ sum_b (V_b u_b) (x) w_ab - u_a (x) s_a ] L_a^T,
-      // using sum_b (X_b - X_a) (x) ghat_ab L_a^T = I (Eq. 4, to rounding: L_a was built from the
-      // stored factors) and s_a = sum_b ghat_ab. Per pair this is dim packet FMAs on the padded
-      // column y_b = V_b u_b; the self term has w_aa = 0. Affine motions still give F exactly, and
-      // the round-off scales with |u| instead of |x|.
-      const PaddedMat A = row_gather<PaddedMat>(offset[a], offset[a + 1], index, f, Xp, Xp[a], y);
-      const Mat Fa = Mat::Identity() + (A.template topRows<dim>() - (x[a] - X[a]) * grad_.self_sum[a].transpose()) *
-                                           grad_.correction[a].transpose();
-      F[a] = Fa;
-      const Mat3 F3 = materials::embed_plane_strain<dim>(Fa);
-      materials::StressResponse r;
-      if constexpr (Law::has_history)
-        r = law_.evaluate(F3, history_[a], history_new_[a]);
-      else {
-        History h;
-        r = law_.evaluate(F3, h, h);
-      }
-      set_stress(a, materials::restrict_plane_strain<dim>(r.P));  // Eq. (18)
-      if constexpr (with_energy) energy += V[a] * r.energy_density;
-      dissipation += V[a] * r.dissipation_density;
-      // Both laws return a NaN stress for det F <= 0 or a non-finite F.
-      if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
-    }
+    for (std::size_t a = 0; a < n; ++a) stress_at<with_energy>(a, commit, energy, dissipation, bad);
   }
   bad_particle_ = bad;
   if constexpr (Law::has_history)
-    if (commit) {
-      std::swap(history_, history_new_);
-      plastic_dissipation_ += dissipation;
-    }
+    if (commit) plastic_dissipation_ += dissipation;
   return energy;
 }
 
@@ -200,26 +226,25 @@ double TotalLagrangianSolid<dim, Law>::strain_energy() const
 }
 
 template <int dim, class Law>
+SPHFEM_ALWAYS_INLINE typename TotalLagrangianSolid<dim, Law>::Point
+TotalLagrangianSolid<dim, Law>::internal_acceleration_at(std::size_t a) const
+{
+  // Eq. (17): T_a = -V_a [P_a L_a s_a + sum_b P_b L_b ghat_ab] with ghat_ab = V_b w_ab, i.e.
+  // -T_a = Q_a s_a + V_a sum_b Q_b w_ab with Q_b = V_b P_b L_b, gathered over row a: dim packet
+  // FMAs per pair on the padded columns of Q_b. (Momentum: the pair terms V_a V_b Q_b w_ab and
+  // V_b V_a Q_a w_ba cancel since w_ba = -w_ab exactly.)
+  const PaddedMat* Qc = Q.data();
+  const PaddedVec S = reference_row_gather<PaddedVec>(grad_, a, reference_position_.data(), Qc);
+  const Point minus_T = Qc[a].template topRows<dim>() * grad_.self_sum[a] + nodes_.volume[a] * S.template head<dim>();
+  return minus_T / mass[a];  // a = -T_a / m_a
+}
+
+template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::accelerations()
 {
   const std::size_t n = x.size();
-  const auto& rows = grad_.rows;
-  const GradientScalar* f = grad_.kernel_factor.data();
-  const PaddedVec* Xp = reference_position_.data();
-  const std::int64_t* offset = rows.offset.data();
-  const std::int32_t* index = rows.index.data();
-  const PaddedMat* Qc = Q.data();
 #pragma omp parallel for schedule(static)
-  for (std::size_t a = 0; a < n; ++a) {
-    // Eq. (17): T_a = -V_a [P_a L_a s_a + sum_b P_b L_b ghat_ab] with ghat_ab = V_b w_ab, i.e.
-    // -T_a = Q_a s_a + V_a sum_b Q_b w_ab with Q_b = V_b P_b L_b, gathered over row a: dim packet
-    // FMAs per pair on the padded columns of Q_b. (Momentum: the pair terms V_a V_b Q_b w_ab and
-    // V_b V_a Q_a w_ba cancel since w_ba = -w_ab exactly.)
-    const PaddedVec S = row_gather<PaddedVec>(offset[a], offset[a + 1], index, f, Xp, Xp[a], Qc);
-    const Point minus_T =
-        Qc[a].template topRows<dim>() * grad_.self_sum[a] + nodes_.volume[a] * S.template head<dim>();
-    acc[a] = minus_T / mass[a];  // a = -T_a / m_a
-  }
+  for (std::size_t a = 0; a < n; ++a) acc[a] = internal_acceleration_at(a);
   if (hourglass_) hourglass_->add_accelerations(nodes_.X, grad_.rows, x, F, mass, acc);  // sph/hourglass.h
   if (gravity_) {
 #pragma omp parallel for schedule(static)
@@ -240,6 +265,9 @@ void TotalLagrangianSolid<dim, Law>::accelerations()
 template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::step_to(double t, double dt)
 {
+  time_ = t;
+  if (!hourglass_ && !mms_) return fused_step(dt);
+  // The general composition (hourglass control, manufactured source): one parallel loop per pass.
   const std::size_t n = x.size();
   const double half = 0.5 * dt;
 #pragma omp parallel for schedule(static)
@@ -250,11 +278,57 @@ void TotalLagrangianSolid<dim, Law>::step_to(double t, double dt)
   if (wall_) wall_->enforce(x, v, wall_held_.empty() ? nullptr : &wall_held_);  // sph/rigid_wall.h
   if constexpr (dim == 3)
     if (mms_) mms_->drive(t, x, v);  // the driven layer at t_{n+1}, before F reads it
-  time_ = t;
   deformation_and_stress(true, false);  // the energy is evaluated at output times only
   accelerations();
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) v[a] += half * acc[a];  // v^{n+1}, for diagnostics
+}
+
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
+{
+  // The passes of step_to in one parallel region: two barriers instead of four fork/joins and
+  // the implicit barriers after each. Every loop keeps schedule(static) over the same n, so each
+  // thread owns the same particles in every loop and every sum runs in the order of the separate
+  // passes (bitwise the same results, any thread count). Per particle, in the order of the passes:
+  //   1. kick v^{n+1/2}, drift x^{n+1} (Eq. 12), rigid wall, y_a = V_a u_a   (reads only a)
+  //   2. F_a, P_a, Q_a (Eq. 16, 18), history committed in place             (reads y_b of row a)
+  //   3. a_a = -T_a / m_a (Eq. 17) + g (Eq. 10), 0 on fixed nodes, kick v^{n+1} (reads Q_b of row a)
+  const std::size_t n = x.size();
+  const double half = 0.5 * dt;
+  const double* V = nodes_.volume.data();
+  const Point* X = nodes_.X.data();
+  PaddedVec* y = weighted_displacement_.data();
+  const RigidWall<dim>* wall = wall_ ? &*wall_ : nullptr;
+  const char* held = wall_held_.empty() ? nullptr : wall_held_.data();
+  const char* fixed = any_fixed_ ? fixed_.data() : nullptr;
+  const bool gravity = gravity_;
+  double energy = 0.0, dissipation = 0.0;  // energy: unused between outputs (with_energy = false)
+  std::int64_t bad = -1;
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad)
+  {
+#pragma omp for schedule(static)
+    for (std::size_t a = 0; a < n; ++a) {
+      v[a] += half * acc[a];  // Eq. (12), v^{n+1/2}
+      x[a] += dt * v[a];      // Eq. (12), x^{n+1}
+      if (wall) wall->enforce_at(x[a], v[a], held && held[a]);  // sph/rigid_wall.h
+      y[a].template head<dim>() = V[a] * (x[a] - X[a]);
+    }
+    // (implicit barrier: row a reads y_b of every neighbour)
+#pragma omp for schedule(static)
+    for (std::size_t a = 0; a < n; ++a) stress_at<false>(a, true, energy, dissipation, bad);
+    // (implicit barrier: row a reads Q_b of every neighbour)
+#pragma omp for schedule(static) nowait
+    for (std::size_t a = 0; a < n; ++a) {
+      Point aa = internal_acceleration_at(a);
+      if (gravity) aa += g_;                     // Eq. (10)
+      if (fixed && fixed[a]) aa.setZero();
+      acc[a] = aa;
+      v[a] += half * aa;  // v^{n+1}, for diagnostics
+    }
+  }
+  bad_particle_ = bad;
+  if constexpr (Law::has_history) plastic_dissipation_ += dissipation;
 }
 
 template <int dim, class Law>

@@ -114,6 +114,17 @@ class TotalLagrangianSolid {
   /// between output times does not need it (the plastic dissipation is accumulated every step).
   template <bool with_energy>
   double deformation_and_stress_pass(bool commit);
+  /// The per-particle bodies of the passes, shared by the separate passes and fused_step():
+  /// y_a = V_a (x_a - X_a) (the Eq. 16 gather input); F_a, P_a, Q_a of particle a, adding V_a W
+  /// (with_energy) and V_a D to the sums and a to `bad` when the law fails; the internal-force
+  /// acceleration -T_a / m_a (Eq. 17). `commit`: the law updates the history in place
+  /// (history_[a]), else it writes the scratch history_new_[a] and history_ stays.
+  template <bool with_energy>
+  void stress_at(std::size_t a, bool commit, double& energy, double& dissipation, std::int64_t& bad);
+  Point internal_acceleration_at(std::size_t a) const;
+  /// step_to's passes in one parallel region (kick + drift + wall + y, F + stress, force + gravity +
+  /// fixed + kick; two barriers), used when no hourglass control and no manufactured source is set.
+  void fused_step(double dt);
 
   const Scene& scene_;
   const NodeSet<dim>& nodes_;
@@ -126,7 +137,8 @@ class TotalLagrangianSolid {
   Point g_ = Point::Zero();
   std::vector<PaddedVec> weighted_displacement_;  ///< V_b (x_b - X_b), padded (Eq. 16 gather)
   std::vector<PaddedVec> reference_position_;     ///< X_b padded (w_ab = f_ab (X_a - X_b))
-  std::vector<History> history_, history_new_;
+  std::vector<History> history_;      ///< committed history (updated in place by a committing pass)
+  std::vector<History> history_new_;  ///< scratch for the non-committing passes (energy, set-up)
   double plastic_dissipation_ = 0.0;
   double dt_ = 0.0, wave_speed_ = 0.0;
   std::int64_t bad_particle_ = -1;
