@@ -4,9 +4,10 @@ add_library(sphfem_sph STATIC neighbour_search.cpp corrected_gradient.cpp total_
 # The TL-SPH step inlines its per-particle passes and the laws into one parallel region per step, for
 # 2 laws x 2 dimensions x 2 neighbour-index forms: past GCC's default unit growth (20 %) the inliner
 # then outlined small helpers of the hot loops (Eigen assignments, the gather's pair update), 1.7x
-# slower. The larger budget applies to this file only.
+# slower; with the default large-function-growth the J2 step outlined its Eigen assignments (J2
+# 10 % slower). The larger budgets apply to this file only.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(total_lagrangian.cpp PROPERTIES COMPILE_OPTIONS "--param=inline-unit-growth=400")
+  set_source_files_properties(total_lagrangian.cpp PROPERTIES COMPILE_OPTIONS "--param=inline-unit-growth=1000;--param=large-function-growth=1000")
 endif()
 if(SPHFEM_WITH_FLUIDS)
   target_sources(sphfem_sph PRIVATE fluid/neighbour_list.cpp fluid/fluid_setup.cpp fluid/fluid_solver.cpp
