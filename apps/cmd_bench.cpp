@@ -20,7 +20,10 @@
 #include <nlohmann/json.hpp>
 
 #include "apps/commands.h"
+#include "apps/option_checks.h"
 #include "cases/case_reader.h"
+#include "cases/memory_estimate.h"
+#include "cases/scene.h"
 #include "io/atomic_file.h"
 #include "io/run_info.h"
 
@@ -89,6 +92,17 @@ nlohmann::json run_once(const std::string& exe, const BenchArgs& a, const Solver
   return io::read_json_or_empty(dir + "/summary.json")[sb.run_solver];
 }
 
+/// The memory preflight of `sphfem run` (cases/memory_estimate.h) for the finest spacing, before
+/// any run is timed: a size that would not fit is refused (exit 2) up front.
+void preflight_finest(const BenchArgs& a, const SolverBench& sb)
+{
+  if (sb.spacings.empty()) return;
+  std::vector<std::string> sets;
+  if (sb.case_file == a.case_file) sets = a.sets;
+  sets.push_back(fmt::format("discretisation.spacing={:.17g}", *std::min_element(sb.spacings.begin(), sb.spacings.end())));
+  preflight_memory(load_scene(sb.case_file, sets), sb.run_solver);
+}
+
 void bench(const BenchArgs& a)
 {
   const std::string exe = self_executable();
@@ -106,6 +120,7 @@ void bench(const BenchArgs& a)
       continue;
     }
     const SolverBench sb = solver_bench(a, solver);
+    preflight_finest(a, sb);
     for (double h : sb.spacings)
       for (int t : a.threads) {
         const std::string dir = fmt::format("{}/{}_h{}_t{}", a.out, solver, h, t);
@@ -196,19 +211,20 @@ void add_bench_command(CLI::App& app)
   CLI::App* cmd = app.add_subcommand(
       "bench", "End-to-end timings and memory per particle / node at two sizes, 1 and 2 threads (sph, fem, fluid)");
   cmd->add_option("--case", args->case_file, "solid case file (sph, fem)")->check(CLI::ExistingFile)->capture_default_str();
-  cmd->add_option("--spacings", args->spacings, "solid node spacings [m]")->delimiter(',')->capture_default_str();
+  cmd->add_option("--spacings", args->spacings, "solid node spacings [m]")->delimiter(',')->check(positive_length)->capture_default_str();
   cmd->add_option("--fluid-case", args->fluid_case, "fluid case file")->check(CLI::ExistingFile)->capture_default_str();
   cmd->add_option("--fluid-spacings", args->fluid_spacings, "fluid particle spacings [m]")
       ->delimiter(',')
+      ->check(positive_length)
       ->capture_default_str();
-  cmd->add_option("--threads", args->threads, "thread counts")->delimiter(',')->capture_default_str();
+  cmd->add_option("--threads", args->threads, "thread counts")->delimiter(',')->check(positive_integer)->capture_default_str();
   cmd->add_option("--solvers", args->solvers, "solvers")
       ->delimiter(',')
       ->check(CLI::IsMember({"sph", "fem", "fluid"}))
       ->capture_default_str();
-  cmd->add_option("--steps", args->steps, "steps per run")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--steps", args->steps, "steps per run")->check(positive_integer)->capture_default_str();
   cmd->add_option("--repeat", args->repeat, "runs per configuration (the fastest is reported)")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_integer)
       ->capture_default_str();
   cmd->add_option("--out", args->out, "output directory")->capture_default_str();
   cmd->add_option("--set", args->sets, "override a solid-case key for every sph / fem run (repeatable)");

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "apps/commands.h"
+#include "apps/option_checks.h"
 #include "cases/case_reader.h"
 #include "compare/compare_runs.h"
 #include "compare/series.h"
@@ -25,7 +26,8 @@ void add_compare_command(CLI::App& app)
   cmd->add_option("--reference-dir", o->reference_dir, "run directory of the reference (default: DIR)");
   cmd->add_option("--times", o->times, "centreline / field times [s] (default: [compare] times of the case's "
                                        "tolerances.toml, else T/3, 2T/3, T)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(non_negative_time);
   cmd->add_option("--fields", o->fields, "point arrays to compare (default: all common)")->delimiter(',');
   cmd->add_option("--tolerances", o->tolerances, "tolerances file (default: the case's tolerances.toml)");
   cmd->add_flag("--interpolate", o->interpolate,

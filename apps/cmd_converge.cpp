@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "apps/commands.h"
+#include "apps/option_checks.h"
 #include "cases/case_reader.h"
 #include "compare/convergence.h"
 #include "compare/series.h"
@@ -37,9 +38,9 @@ void add_converge_command(CLI::App& app)
   cmd->add_option("--solver", *solver, "solver(s)")->check(CLI::IsMember({"sph", "fem", "both"}))->capture_default_str();
   cmd->add_option("--out", o->out_dir, "study directory (default convergence/<case.name>)");
   cmd->add_option("--set", o->sets, "override a case key for every run: section.key=value (repeatable)");
-  cmd->add_option("--times", o->times, "centreline / field times [s]")->delimiter(',');
+  cmd->add_option("--times", o->times, "centreline / field times [s]")->delimiter(',')->check(non_negative_time);
   cmd->add_option("--tolerances", o->tolerances, "tolerances file (default: next to the case file)");
-  cmd->add_option("--threads", o->threads, "OpenMP threads per run")->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", o->threads, "OpenMP threads per run")->check(positive_integer);
   cmd->add_flag("--force", o->force, "rerun levels already done");
   cmd->add_flag("--quiet", o->quiet, "no progress lines");
   cmd->callback([o, solver] {

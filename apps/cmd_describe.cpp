@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "apps/commands.h"
+#include "cases/memory_estimate.h"
 #include "cases/scene.h"
 
 namespace sphfem::app {
@@ -21,6 +22,14 @@ void add_describe_command(CLI::App& app)
     fmt::print("{:<32} {:<24} {:<8} {}\n", "key", "value", "unit", "meaning");
     for (const auto& r : scene.records)
       fmt::print("{:<32} {:<24} {:<8} {}{}\n", r.key, r.value, r.unit, r.meaning, r.defaulted ? " *" : "");
+    // The memory preflight of `sphfem run` (cases/memory_estimate.h), per solver the case runs with.
+    const AvailableMemory available = available_memory();
+    for (const char* solver : scene.physics == "fluid" ? std::vector<const char*>{"sph"}
+                                                       : std::vector<const char*>{"sph", "fem"}) {
+      const MemoryEstimate e = estimate_memory(scene, solver);
+      fmt::print("# memory ({}): estimated {}; available {} ({}){}\n", e.solver, e.describe(),
+                 format_bytes(available.bytes), available.source, e.bytes > available.bytes ? ": does NOT fit" : "");
+    }
   });
 }
 

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "apps/commands.h"
+#include "apps/option_checks.h"
 #include "cases/case_reader.h"
 #include "compare/gold_diff.h"
 #include "compare/series.h"
@@ -66,7 +67,9 @@ void add_diff_command(CLI::App& app)
   cmd->add_option("gold", args->gold_dir, "gold directory holding the reference files and tolerances.toml")
       ->required();
   cmd->add_option("--tolerances", args->tolerances, "tolerances file (default GOLD/tolerances.toml)");
-  cmd->add_option("--show", args->show, "differing values printed per quantity (and the worst)")->capture_default_str();
+  cmd->add_option("--show", args->show, "differing values printed per quantity (and the worst)")
+      ->check(non_negative_integer)
+      ->capture_default_str();
   cmd->add_flag("--verbose", args->verbose, "also print the quantities within tolerance");
   cmd->callback([args] { diff(*args); });
 }

@@ -5,6 +5,8 @@
 #include <omp.h>
 
 #include "apps/commands.h"
+#include "apps/option_checks.h"
+#include "cases/memory_estimate.h"
 #include "cases/scene.h"
 #include "io/atomic_file.h"
 #include "io/solid_recorder.h"
@@ -36,6 +38,9 @@ void run(const RunArgs& a)
   if (scene.physics == "fluid" && a.solver != "sph")
     throw CaseError(scene.file + ": --solver " + a.solver +
                     ": fluid scenes (case.physics = \"fluid\") run with the SPH solver only");
+  // Before anything is allocated: refuse (exit 2) a case that would not fit (cases/memory_estimate.h).
+  const MemoryEstimate memory = preflight_memory(scene, a.solver);
+  if (!a.quiet) fmt::print("memory: estimated {}\n", memory.describe());
   RunOptions opt;
   opt.out_dir = a.out.empty() ? "out/" + scene.name : a.out;
   opt.max_steps = a.max_steps;
@@ -82,8 +87,8 @@ void add_run_command(CLI::App& app)
   cmd->add_option("--solver", args->solver, "solver")->check(CLI::IsMember({"sph", "fem"}))->capture_default_str();
   cmd->add_option("--out", args->out, "output directory (default out/<case.name>)");
   cmd->add_option("--set", args->sets, "override a case key: section.key=value (repeatable)");
-  cmd->add_option("--max-steps", args->max_steps, "stop after N steps (smoke runs)")->check(CLI::NonNegativeNumber);
-  cmd->add_option("--threads", args->threads, "OpenMP threads (default: all)")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-steps", args->max_steps, "stop after N steps (smoke runs)")->check(non_negative_integer);
+  cmd->add_option("--threads", args->threads, "OpenMP threads (default: all)")->check(positive_integer);
   cmd->add_flag("--quiet", args->quiet, "no progress lines");
   cmd->callback([args] { run(*args); });
 }

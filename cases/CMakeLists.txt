@@ -1,4 +1,4 @@
 # Case-file schema and validation, and the node-set builders both solvers consume.
-add_library(sphfem_cases STATIC case_reader.cpp scene.cpp node_set.cpp)
+add_library(sphfem_cases STATIC case_reader.cpp scene.cpp node_set.cpp memory_estimate.cpp)
 target_include_directories(sphfem_cases PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sphfem_cases PUBLIC sphfem_materials Eigen3::Eigen tomlplusplus::tomlplusplus fmt::fmt)

@@ -98,16 +98,34 @@ void NodeSet<dim>::finalise()
       throw std::runtime_error(fmt::format("node set: node {} belongs to no cell (zero volume)", i));
 }
 
-NodeSet<3> make_cylinder(double radius, double length, double spacing)
+CylinderDivisions cylinder_divisions(double radius, double length, double spacing)
 {
   if (!(radius > 0.0) || !(length > 0.0) || !(spacing > 0.0))
     throw std::invalid_argument("make_cylinder: radius, length and spacing must be positive");
   const double s = 0.5 * radius;  // half-width of the central square
+  CylinderDivisions d;
   // n divisions of the square side (even, so that the axis is a node line), m radial divisions.
-  int n = std::max(2, static_cast<int>(std::lround(2.0 * s / spacing)));
-  if (n % 2) ++n;
-  const int m = std::max(1, static_cast<int>(std::lround((radius - s) / spacing)));
-  const int nl = std::max(1, static_cast<int>(std::lround(length / spacing)));
+  d.square = std::max(2.0, std::round(2.0 * s / spacing));
+  if (std::fmod(d.square, 2.0) != 0.0) d.square += 1.0;
+  d.radial = std::max(1.0, std::round((radius - s) / spacing));
+  d.axial = std::max(1.0, std::round(length / spacing));
+  return d;
+}
+
+template <int dim>
+std::array<double, dim> box_divisions(const Eigen::Matrix<double, dim, 1>& size, double spacing)
+{
+  if (!(spacing > 0.0)) throw std::invalid_argument("make_box: spacing must be positive");
+  std::array<double, dim> div;
+  for (int d = 0; d < dim; ++d) div[d] = std::max(1.0, std::round(size[d] / spacing));
+  return div;
+}
+
+NodeSet<3> make_cylinder(double radius, double length, double spacing)
+{
+  const CylinderDivisions div = cylinder_divisions(radius, length, spacing);
+  const double s = 0.5 * radius;  // half-width of the central square
+  const int n = static_cast<int>(div.square), m = static_cast<int>(div.radial), nl = static_cast<int>(div.axial);
   const int perim = 4 * n;
   const int n_inner = (n + 1) * (n + 1);
   const int n_section = n_inner + m * perim;
@@ -241,14 +259,16 @@ template <int dim>
 NodeSet<dim> make_box(const Eigen::Matrix<double, dim, 1>& origin, const Eigen::Matrix<double, dim, 1>& size,
                       double spacing)
 {
-  if (!(spacing > 0.0)) throw std::invalid_argument("make_box: spacing must be positive");
+  const std::array<double, dim> wide = box_divisions<dim>(size, spacing);
   std::array<int, dim> div;
-  for (int d = 0; d < dim; ++d) div[d] = std::max(1, static_cast<int>(std::lround(size[d] / spacing)));
+  for (int d = 0; d < dim; ++d) div[d] = static_cast<int>(wide[d]);
   return make_box_divisions<dim>(origin, size, div);
 }
 
 template struct NodeSet<2>;
 template struct NodeSet<3>;
+template std::array<double, 2> box_divisions<2>(const Eigen::Vector2d&, double);
+template std::array<double, 3> box_divisions<3>(const Eigen::Vector3d&, double);
 template NodeSet<2> make_box<2>(const Eigen::Vector2d&, const Eigen::Vector2d&, double);
 template NodeSet<3> make_box<3>(const Eigen::Vector3d&, const Eigen::Vector3d&, double);
 template NodeSet<2> make_box_divisions<2>(const Eigen::Vector2d&, const Eigen::Vector2d&, const std::array<int, 2>&);

@@ -58,6 +58,25 @@ struct NodeSet {
 /// equal layers along the axis. Divisions are integers chosen so edges are close to `spacing`.
 NodeSet<3> make_cylinder(double radius, double length, double spacing);
 
+/// The integer divisions make_cylinder chooses, and the node and cell counts they give, without
+/// building anything (the memory preflight, cases/memory_estimate.h): `square` divisions of the
+/// central square's side (even, >= 2), `radial` ring layers, `axial` layers along y. Whole numbers
+/// held as doubles, so that a spacing far too fine to build still gives its (huge) count instead of
+/// an integer overflow.
+struct CylinderDivisions {
+  double square = 0, radial = 0, axial = 0;
+  double section_nodes() const { return (square + 1) * (square + 1) + radial * 4 * square; }
+  double section_cells() const { return square * square + radial * 4 * square; }
+  double nodes() const { return section_nodes() * (axial + 1); }
+  double cells() const { return section_cells() * axial; }
+};
+CylinderDivisions cylinder_divisions(double radius, double length, double spacing);
+
+/// The divisions make_box chooses per direction: max(1, round(size / spacing)), whole numbers held
+/// as doubles (as CylinderDivisions).
+template <int dim>
+std::array<double, dim> box_divisions(const Eigen::Matrix<double, dim, 1>& size, double spacing);
+
 /// Box [origin, origin + size] with divisions round(size/spacing) (at least 1) per direction.
 /// Tags: base (y = min), top (y = max), lateral (other faces).
 template <int dim>

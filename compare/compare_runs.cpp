@@ -95,90 +95,140 @@ std::string find_tolerances(const std::string& run_dir)
   return "";
 }
 
-nlohmann::json compare_runs(const CompareOptions& opt)
+namespace {
+
+/// Step 1: the run case, the compared output A, the reference output B (when there is one) and the
+/// tolerances.
+struct Inputs {
+  std::string ref_dir, out_dir;
+  RunCase rc;
+  SolverOutput A;
+  std::optional<SolverOutput> B;
+  Tolerances tol;
+  std::string tol_file;
+};
+
+Inputs open_inputs(const CompareOptions& opt)
 {
-  const std::string ref_dir = opt.reference_dir.empty() ? opt.run_dir : opt.reference_dir;
-  const std::string out_dir = opt.out_dir.empty() ? opt.run_dir : opt.out_dir;
-  const RunCase rc = read_run_case(opt.run_dir);
+  Inputs in;
+  in.ref_dir = opt.reference_dir.empty() ? opt.run_dir : opt.reference_dir;
+  in.out_dir = opt.out_dir.empty() ? opt.run_dir : opt.out_dir;
+  in.rc = read_run_case(opt.run_dir);
   if (!has_output(opt.run_dir, opt.solver))
     throw CompareError(fmt::format("{}/{}/frames/{}.pvd: no such file (no {} output in '{}')", opt.run_dir, opt.solver,
                                    opt.solver, opt.solver, opt.run_dir));
-  SolverOutput A = open_output(opt.run_dir, opt.solver);
-  A.label = opt.solver;
-  std::optional<SolverOutput> B;
-  if (has_output(ref_dir, opt.reference)) {
-    B = open_output(ref_dir, opt.reference);
-    B->label = opt.reference == opt.solver ? opt.reference + "_ref" : opt.reference;
-  }
-  else if (opt.require_reference)
-    throw CompareError(fmt::format("{}/{}/frames/{}.pvd: no such file (no {} output to compare with)", ref_dir,
+  in.A = open_output(opt.run_dir, opt.solver);
+  in.A.label = opt.solver;
+  if (has_output(in.ref_dir, opt.reference)) {
+    in.B = open_output(in.ref_dir, opt.reference);
+    in.B->label = opt.reference == opt.solver ? opt.reference + "_ref" : opt.reference;
+  } else if (opt.require_reference)
+    throw CompareError(fmt::format("{}/{}/frames/{}.pvd: no such file (no {} output to compare with)", in.ref_dir,
                                    opt.reference, opt.reference, opt.reference));
+  in.tol_file = opt.tolerances.empty() ? find_tolerances(opt.run_dir) : opt.tolerances;
+  if (!in.tol_file.empty()) in.tol = read_tolerances(in.tol_file);
+  return in;
+}
 
-  Tolerances tol;
-  const std::string tol_file = opt.tolerances.empty() ? find_tolerances(opt.run_dir) : opt.tolerances;
-  if (!tol_file.empty()) tol = read_tolerances(tol_file);
-
-  const Frame a0 = A.series.read(0);
+/// Step 2: the reference configurations (t = 0 frames), how B's nodes map onto A's (matched by
+/// node_id on one node set, interpolated across two), volumes and axial layers.
+struct ReferenceGeometry {
+  Frame a0;
   std::optional<Frame> b0;
   NodeMatch match;
   std::optional<MeshInterpolator> interp;
   std::vector<MeshInterpolator::Location> locs;
-  if (B) {
-    b0 = B->series.read(0);
-    if (!opt.interpolate) {
-      match = match_nodes(a0, *b0);
-    } else {
-      interp.emplace(*b0);
-      locs.reserve(a0.size());
-      for (const auto& X : a0.points) locs.push_back(interp->locate(X));
-    }
-  }
-  const NodalVolumes vol_a = lumped_volumes(a0);
-  const AxialLayers layers_a = axial_layers(a0, opt.axis);
+  NodalVolumes vol_a;
+  AxialLayers layers_a;
   std::optional<NodalVolumes> vol_b;
   std::optional<AxialLayers> layers_b;
-  if (B && opt.interpolate) {
-    vol_b = lumped_volumes(*b0);
-    layers_b = axial_layers(*b0, opt.axis);
-  }
-  const double length = layers_b ? layers_b->length() : layers_a.length();
+  double length = 0.0;
+};
 
-  // Times: the requested ones, else the case's [compare] times, else T/3, 2T/3, T.
-  double t_end = A.series.times.back();
-  if (B) t_end = std::min(t_end, B->series.times.back());
+ReferenceGeometry reference_geometry(const CompareOptions& opt, const Inputs& in)
+{
+  ReferenceGeometry g;
+  g.a0 = in.A.series.read(0);
+  if (in.B) {
+    g.b0 = in.B->series.read(0);
+    if (!opt.interpolate) {
+      g.match = match_nodes(g.a0, *g.b0);
+    } else {
+      g.interp.emplace(*g.b0);
+      g.locs.reserve(g.a0.size());
+      for (const auto& X : g.a0.points) g.locs.push_back(g.interp->locate(X));
+    }
+  }
+  g.vol_a = lumped_volumes(g.a0);
+  g.layers_a = axial_layers(g.a0, opt.axis);
+  if (in.B && opt.interpolate) {
+    g.vol_b = lumped_volumes(*g.b0);
+    g.layers_b = axial_layers(*g.b0, opt.axis);
+  }
+  g.length = g.layers_b ? g.layers_b->length() : g.layers_a.length();
+  return g;
+}
+
+/// The last time both outputs reach.
+double common_end_time(const Inputs& in)
+{
+  double t_end = in.A.series.times.back();
+  if (in.B) t_end = std::min(t_end, in.B->series.times.back());
+  return t_end;
+}
+
+/// Step 3: the requested times, else the case's [compare] times, else T/3, 2T/3, T.
+std::vector<double> comparison_times(const CompareOptions& opt, const Inputs& in, double t_end)
+{
   std::vector<double> times = opt.times;
   if (times.empty()) {
-    for (double t : tol.compare_times)
+    for (double t : in.tol.compare_times)
       if (t <= t_end * (1 + 1e-9)) times.push_back(t);
-    if (times.size() != tol.compare_times.size() || times.empty()) times = default_times(t_end);
+    if (times.size() != in.tol.compare_times.size() || times.empty()) times = default_times(t_end);
   }
+  return times;
+}
 
+/// Step 4: what metrics.json says about the comparison itself.
+nlohmann::json metrics_header(const CompareOptions& opt, const Inputs& in, const ReferenceGeometry& g)
+{
+  const auto& B = in.B;
   nlohmann::json m;
   m["schema"] = "sphfem-metrics/1";
-  m["case"] = rc.name;
+  m["case"] = in.rc.name;
   m["run_dir"] = opt.run_dir;
   m["solver"] = opt.solver;
   m["reference"] = B ? nlohmann::json(opt.reference) : nlohmann::json(nullptr);
-  m["labels"] = {{"solver", A.label}, {"reference", B ? nlohmann::json(B->label) : nlohmann::json(nullptr)}};
-  m["reference_dir"] = ref_dir;
+  m["labels"] = {{"solver", in.A.label}, {"reference", B ? nlohmann::json(B->label) : nlohmann::json(nullptr)}};
+  m["reference_dir"] = in.ref_dir;
   m["comparison"] = B ? (opt.interpolate ? "interpolated (different node sets)" : "same node set, matched by node_id")
-                      : fmt::format("not run: no {} output in '{}'", opt.reference, ref_dir);
-  m["provenance"][opt.solver] = provenance(A);
+                      : fmt::format("not run: no {} output in '{}'", opt.reference, in.ref_dir);
+  m["provenance"][opt.solver] = provenance(in.A);
   if (B) m["provenance"][B->label] = provenance(*B);
-  m["length_m"] = length;
+  m["length_m"] = g.length;
   m["axis"] = std::string(1, "xyz"[opt.axis]);
-  m["nodes"] = a0.size();
-  m["volumes"] = vol_a.source;
+  m["nodes"] = g.a0.size();
+  m["volumes"] = g.vol_a.source;
   if (B && !opt.interpolate)
-    m["node_matching"] = {{"nodes", a0.size()},
-                          {"max_initial_position_difference_m", match.max_position_difference},
-                          {"tolerance_m", match.tolerance}};
-  m["tolerances_file"] = tol_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(tol_file);
-  nlohmann::json scalars = nlohmann::json::object();
+    m["node_matching"] = {{"nodes", g.a0.size()},
+                          {"max_initial_position_difference_m", g.match.max_position_difference},
+                          {"tolerance_m", g.match.tolerance}};
+  m["tolerances_file"] = in.tol_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(in.tol_file);
+  return m;
+}
 
-  // Conservation, from the summaries.
-  for (const SolverOutput* o : std::vector<const SolverOutput*>{&A, B ? &*B : nullptr}) {
-    if (!o) continue;
+/// The outputs present: A, then B when there is one.
+std::vector<const SolverOutput*> outputs(const Inputs& in)
+{
+  std::vector<const SolverOutput*> o{&in.A};
+  if (in.B) o.push_back(&*in.B);
+  return o;
+}
+
+/// Step 5: conservation figures from the solvers' summaries.
+void conservation(const Inputs& in, nlohmann::json& m, nlohmann::json& scalars)
+{
+  for (const SolverOutput* o : outputs(in)) {
     nlohmann::json c;
     for (const char* k : {"energy_error_rel", "momentum_drift_rel", "angular_momentum_drift_rel", "wall_s", "n_nodes"})
       if (o->summary.contains(k) && o->summary[k].is_number()) {
@@ -187,172 +237,221 @@ nlohmann::json compare_runs(const CompareOptions& opt)
       }
     m["conservation"][o->label] = c;
   }
+}
 
-  const std::string sa = A.label, sb = B ? B->label : opt.reference;
-  std::string cl_csv = "time_s,layer,s_m," + fmt::format("{0}_x_m,{0}_y_m,{0}_z_m", sa);
-  if (B) cl_csv += fmt::format(",{0}_x_m,{0}_y_m,{0}_z_m,distance_m", sb);
-  cl_csv += "\n";
-  std::string fe_csv =
-      "time_s,field,components,l2_abs,l2_ref,l2_rel,linf_abs,linf_ref,linf_rel,linf_node_id,linf_X_m,linf_Y_m,"
-      "linf_Z_m\n";
-  std::string mp_csv;
+/// The reference nodes on the plane z = const closest to the centre of the z extent.
+std::vector<std::size_t> midplane_nodes(const Frame& a0)
+{
+  std::vector<std::size_t> midplane;
+  double zlo = 1e300, zhi = -1e300;
+  for (const auto& X : a0.points) {
+    zlo = std::min(zlo, X[2]);
+    zhi = std::max(zhi, X[2]);
+  }
+  const double zc = 0.5 * (zlo + zhi);
+  double znear = zlo;
+  for (const auto& X : a0.points)
+    if (std::abs(X[2] - zc) < std::abs(znear - zc)) znear = X[2];
+  const double ztol = 1e-6 * std::max(zhi - zlo, 1e-300) + 1e-300;
+  for (std::size_t i = 0; i < a0.size(); ++i)
+    if (std::abs(a0.points[i][2] - znear) <= ztol) midplane.push_back(i);
+  return midplane;
+}
+
+/// What the per-time comparisons accumulate: the CSV tables, their JSON, the maxima over time.
+struct TimeTables {
+  std::string sa, sb;  ///< column prefixes of A and B
+  std::string cl_csv, fe_csv, mp_csv;
   nlohmann::json cl_json = nlohmann::json::array(), fe_json = nlohmann::json::array();
   double cl_max = 0.0, cl_rms = 0.0;
   std::map<std::string, double> field_l2_max, field_linf_max;
-
-  // Mid-plane: the reference nodes on the plane z = const closest to the centre of the z extent.
   std::vector<std::size_t> midplane;
-  {
-    double zlo = 1e300, zhi = -1e300;
-    for (const auto& X : a0.points) {
-      zlo = std::min(zlo, X[2]);
-      zhi = std::max(zhi, X[2]);
-    }
-    const double zc = 0.5 * (zlo + zhi);
-    double znear = zlo;
-    for (const auto& X : a0.points)
-      if (std::abs(X[2] - zc) < std::abs(znear - zc)) znear = X[2];
-    const double ztol = 1e-6 * std::max(zhi - zlo, 1e-300) + 1e-300;
-    for (std::size_t i = 0; i < a0.size(); ++i)
-      if (std::abs(a0.points[i][2] - znear) <= ztol) midplane.push_back(i);
-  }
   std::vector<std::string> mp_fields;
   bool mp_header = false;
-
   nlohmann::json times_used = nlohmann::json::array();
-  for (double t_req : times) {
-    const std::size_t ia = A.series.nearest(t_req);
-    const Frame fa = A.series.read(ia);
-    check_same_order(a0, fa);
-    const double t = fa.time;
-    times_used.push_back(t);
-    const Centreline ca = centreline(layers_a, vol_a.volume, fa);
-    std::optional<Frame> fb;
-    std::optional<Centreline> cb;
-    std::optional<CentrelineDifference> cd;
-    if (B) {
-      const std::size_t ib = B->series.nearest(t);
-      fb = B->series.read(ib);
-      if (std::abs(fb->time - t) > 1e-6 * std::max(1e-300, std::abs(t)) + 1e-12)
-        throw CompareError(fmt::format("'{}' has no frame at t = {:.9g} s (closest: {:.9g} s in '{}'): the outputs "
-                                       "must share output times (same output.interval)",
-                                       B->series.pvd, t, fb->time, fb->file));
-      check_same_order(*b0, *fb);
-      cb = opt.interpolate ? centreline(*layers_b, vol_b->volume, *fb)
-                           : centreline(layers_a, vol_a.volume, *fb, &match.other_index);
-      cd = centreline_difference(ca, *cb, length);
-      cl_max = std::max(cl_max, cd->max_rel());
-      cl_rms = std::max(cl_rms, cd->rms_rel());
-      const std::string k = time_key(t);
-      scalars["centreline.max_rel@" + k] = cd->max_rel();
-      scalars["centreline.rms_rel@" + k] = cd->rms_rel();
-      cl_json.push_back({{"time_s", t},
-                         {"max_distance_m", cd->max_distance},
-                         {"rms_distance_m", cd->rms_distance},
-                         {"max_rel_length", cd->max_rel()},
-                         {"rms_rel_length", cd->rms_rel()},
-                         {"s_at_max_m", cd->s_at_max}});
-    } else {
-      cl_json.push_back({{"time_s", t}});
-    }
-    for (std::size_t k = 0; k < ca.s.size(); ++k) {
-      cl_csv += fmt::format("{},{},{},{},{},{}", fmt_num(t), k, fmt_num(ca.s[k]), fmt_num(ca.point[k][0]),
-                            fmt_num(ca.point[k][1]), fmt_num(ca.point[k][2]));
-      if (cb) {
-        const Eigen::Vector3d pb = cb->at(ca.s[k]);
-        cl_csv += fmt::format(",{},{},{},{}", fmt_num(pb[0]), fmt_num(pb[1]), fmt_num(pb[2]), fmt_num(cd->distance[k]));
-      }
-      cl_csv += "\n";
-    }
+};
 
-    // Field differences.
-    if (fb) {
-      std::vector<std::string> names = opt.fields;
-      if (names.empty())
-        for (const auto& [name, arr] : fa.arrays)
-          if (fb->has(name)) names.push_back(name);
-      for (const auto& name : names) {
-        FieldDifference d;
-        if (!opt.interpolate) {
-          d = field_difference(name, fa, *fb, match.other_index, vol_a.volume, a0);
-        } else {
-          const PointArray ref = interp->interpolate(fb->array(name), locs);
-          d = field_difference(name, t, fa.array(name), ref, vol_a.volume, fa.node_id, a0.points, fa.points);
-        }
-        fe_json.push_back(d.to_json());
-        fe_csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", fmt_num(t), name, d.components,
-                              fmt_num(d.l2_abs), fmt_num(d.l2_ref), fmt_num(d.l2_rel), fmt_num(d.linf_abs),
-                              fmt_num(d.linf_ref), fmt_num(d.linf_rel), d.linf_node_id,
-                              fmt_num(d.linf_reference_position[0]), fmt_num(d.linf_reference_position[1]),
-                              fmt_num(d.linf_reference_position[2]));
-        const std::string k = time_key(t);
-        if (std::isfinite(d.l2_rel)) {
-          scalars[fmt::format("field.{}.l2_rel@{}", name, k)] = d.l2_rel;
-          field_l2_max[name] = std::max(field_l2_max[name], d.l2_rel);
-        }
-        if (std::isfinite(d.linf_rel)) {
-          scalars[fmt::format("field.{}.linf_rel@{}", name, k)] = d.linf_rel;
-          field_linf_max[name] = std::max(field_linf_max[name], d.linf_rel);
-        }
-      }
-    }
+TimeTables start_tables(const Inputs& in, const CompareOptions& opt, const Frame& a0)
+{
+  TimeTables t;
+  t.sa = in.A.label;
+  t.sb = in.B ? in.B->label : opt.reference;
+  t.cl_csv = "time_s,layer,s_m," + fmt::format("{0}_x_m,{0}_y_m,{0}_z_m", t.sa);
+  if (in.B) t.cl_csv += fmt::format(",{0}_x_m,{0}_y_m,{0}_z_m,distance_m", t.sb);
+  t.cl_csv += "\n";
+  t.fe_csv =
+      "time_s,field,components,l2_abs,l2_ref,l2_rel,linf_abs,linf_ref,linf_rel,linf_node_id,linf_X_m,linf_Y_m,"
+      "linf_Z_m\n";
+  t.midplane = midplane_nodes(a0);
+  return t;
+}
 
-    // Mid-plane values (same node set only: the FE values of the same nodes).
+/// B's frame at A's output time t; the outputs must share output times.
+Frame reference_frame_at(const SolverOutput& B, double t)
+{
+  Frame fb = B.series.read(B.series.nearest(t));
+  if (std::abs(fb.time - t) > 1e-6 * std::max(1e-300, std::abs(t)) + 1e-12)
+    throw CompareError(fmt::format("'{}' has no frame at t = {:.9g} s (closest: {:.9g} s in '{}'): the outputs "
+                                   "must share output times (same output.interval)",
+                                   B.series.pvd, t, fb.time, fb.file));
+  return fb;
+}
+
+/// Centrelines of both frames at time t, their distance (scalars, JSON) and the centreline rows.
+void compare_centrelines(const CompareOptions& opt, const ReferenceGeometry& g, const Frame& fa,
+                         const std::optional<Frame>& fb, double t, TimeTables& tt, nlohmann::json& scalars)
+{
+  const Centreline ca = centreline(g.layers_a, g.vol_a.volume, fa);
+  std::optional<Centreline> cb;
+  std::optional<CentrelineDifference> cd;
+  if (fb) {
+    cb = opt.interpolate ? centreline(*g.layers_b, g.vol_b->volume, *fb)
+                         : centreline(g.layers_a, g.vol_a.volume, *fb, &g.match.other_index);
+    cd = centreline_difference(ca, *cb, g.length);
+    tt.cl_max = std::max(tt.cl_max, cd->max_rel());
+    tt.cl_rms = std::max(tt.cl_rms, cd->rms_rel());
+    const std::string k = time_key(t);
+    scalars["centreline.max_rel@" + k] = cd->max_rel();
+    scalars["centreline.rms_rel@" + k] = cd->rms_rel();
+    tt.cl_json.push_back({{"time_s", t},
+                          {"max_distance_m", cd->max_distance},
+                          {"rms_distance_m", cd->rms_distance},
+                          {"max_rel_length", cd->max_rel()},
+                          {"rms_rel_length", cd->rms_rel()},
+                          {"s_at_max_m", cd->s_at_max}});
+  } else {
+    tt.cl_json.push_back({{"time_s", t}});
+  }
+  for (std::size_t k = 0; k < ca.s.size(); ++k) {
+    tt.cl_csv += fmt::format("{},{},{},{},{},{}", fmt_num(t), k, fmt_num(ca.s[k]), fmt_num(ca.point[k][0]),
+                             fmt_num(ca.point[k][1]), fmt_num(ca.point[k][2]));
+    if (cb) {
+      const Eigen::Vector3d pb = cb->at(ca.s[k]);
+      tt.cl_csv += fmt::format(",{},{},{},{}", fmt_num(pb[0]), fmt_num(pb[1]), fmt_num(pb[2]), fmt_num(cd->distance[k]));
+    }
+    tt.cl_csv += "\n";
+  }
+}
+
+/// L2 / Linf differences of every compared point array at time t.
+void compare_fields(const CompareOptions& opt, const ReferenceGeometry& g, const Frame& fa, const Frame& fb, double t,
+                    TimeTables& tt, nlohmann::json& scalars)
+{
+  std::vector<std::string> names = opt.fields;
+  if (names.empty())
+    for (const auto& [name, arr] : fa.arrays)
+      if (fb.has(name)) names.push_back(name);
+  for (const auto& name : names) {
+    FieldDifference d;
     if (!opt.interpolate) {
-      if (!mp_header) {
-        for (const auto& [name, arr] : fa.arrays)
-          if (arr.components == 1) mp_fields.push_back(name);
-        mp_csv = fmt::format("time_s,node_id,X_m,Y_m,Z_m,{0}_x_m,{0}_y_m,{0}_z_m", sa);
-        if (fb) mp_csv += fmt::format(",{0}_x_m,{0}_y_m,{0}_z_m", sb);
-        for (const auto& f : mp_fields) {
-          mp_csv += fmt::format(",{}_{}", sa, f);
-          if (fb) mp_csv += fmt::format(",{}_{}", sb, f);
-        }
-        mp_csv += "\n";
-        mp_header = true;
-      }
-      for (auto i : midplane) {
-        const auto& X = a0.points[i];
-        mp_csv += fmt::format("{},{},{},{},{},{},{},{}", fmt_num(t), fa.node_id[i], fmt_num(X[0]), fmt_num(X[1]),
-                              fmt_num(X[2]), fmt_num(fa.points[i][0]), fmt_num(fa.points[i][1]),
-                              fmt_num(fa.points[i][2]));
-        const std::size_t j = fb ? match.other_index[i] : 0;
-        if (fb)
-          mp_csv += fmt::format(",{},{},{}", fmt_num(fb->points[j][0]), fmt_num(fb->points[j][1]),
-                                fmt_num(fb->points[j][2]));
-        for (const auto& f : mp_fields) {
-          mp_csv += "," + fmt_num(fa.array(f).values[i]);
-          if (fb) mp_csv += "," + (fb->has(f) ? fmt_num(fb->array(f).values[j]) : std::string("nan"));
-        }
-        mp_csv += "\n";
-      }
+      d = field_difference(name, fa, fb, g.match.other_index, g.vol_a.volume, g.a0);
+    } else {
+      const PointArray ref = g.interp->interpolate(fb.array(name), g.locs);
+      d = field_difference(name, t, fa.array(name), ref, g.vol_a.volume, fa.node_id, g.a0.points, fa.points);
+    }
+    tt.fe_json.push_back(d.to_json());
+    tt.fe_csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", fmt_num(t), name, d.components,
+                             fmt_num(d.l2_abs), fmt_num(d.l2_ref), fmt_num(d.l2_rel), fmt_num(d.linf_abs),
+                             fmt_num(d.linf_ref), fmt_num(d.linf_rel), d.linf_node_id,
+                             fmt_num(d.linf_reference_position[0]), fmt_num(d.linf_reference_position[1]),
+                             fmt_num(d.linf_reference_position[2]));
+    const std::string k = time_key(t);
+    if (std::isfinite(d.l2_rel)) {
+      scalars[fmt::format("field.{}.l2_rel@{}", name, k)] = d.l2_rel;
+      tt.field_l2_max[name] = std::max(tt.field_l2_max[name], d.l2_rel);
+    }
+    if (std::isfinite(d.linf_rel)) {
+      scalars[fmt::format("field.{}.linf_rel@{}", name, k)] = d.linf_rel;
+      tt.field_linf_max[name] = std::max(tt.field_linf_max[name], d.linf_rel);
     }
   }
-  m["times_s"] = times_used;
+}
+
+/// Mid-plane node values at time t (same node set only: the reference values of the same nodes).
+void midplane_rows(const ReferenceGeometry& g, const Frame& fa, const std::optional<Frame>& fb, double t,
+                   TimeTables& tt)
+{
+  if (!tt.mp_header) {
+    for (const auto& [name, arr] : fa.arrays)
+      if (arr.components == 1) tt.mp_fields.push_back(name);
+    tt.mp_csv = fmt::format("time_s,node_id,X_m,Y_m,Z_m,{0}_x_m,{0}_y_m,{0}_z_m", tt.sa);
+    if (fb) tt.mp_csv += fmt::format(",{0}_x_m,{0}_y_m,{0}_z_m", tt.sb);
+    for (const auto& f : tt.mp_fields) {
+      tt.mp_csv += fmt::format(",{}_{}", tt.sa, f);
+      if (fb) tt.mp_csv += fmt::format(",{}_{}", tt.sb, f);
+    }
+    tt.mp_csv += "\n";
+    tt.mp_header = true;
+  }
+  for (auto i : tt.midplane) {
+    const auto& X = g.a0.points[i];
+    tt.mp_csv += fmt::format("{},{},{},{},{},{},{},{}", fmt_num(t), fa.node_id[i], fmt_num(X[0]), fmt_num(X[1]),
+                             fmt_num(X[2]), fmt_num(fa.points[i][0]), fmt_num(fa.points[i][1]),
+                             fmt_num(fa.points[i][2]));
+    const std::size_t j = fb ? g.match.other_index[i] : 0;
+    if (fb)
+      tt.mp_csv += fmt::format(",{},{},{}", fmt_num(fb->points[j][0]), fmt_num(fb->points[j][1]),
+                               fmt_num(fb->points[j][2]));
+    for (const auto& f : tt.mp_fields) {
+      tt.mp_csv += "," + fmt_num(fa.array(f).values[i]);
+      if (fb) tt.mp_csv += "," + (fb->has(f) ? fmt_num(fb->array(f).values[j]) : std::string("nan"));
+    }
+    tt.mp_csv += "\n";
+  }
+}
+
+/// Step 6, at each requested time: A's nearest frame and B's at the same time, then centrelines,
+/// field differences and mid-plane rows.
+void compare_at_time(const CompareOptions& opt, const Inputs& in, const ReferenceGeometry& g, double t_req,
+                     TimeTables& tt, nlohmann::json& scalars)
+{
+  const Frame fa = in.A.series.read(in.A.series.nearest(t_req));
+  check_same_order(g.a0, fa);
+  const double t = fa.time;
+  tt.times_used.push_back(t);
+  std::optional<Frame> fb;
+  if (in.B) {
+    fb = reference_frame_at(*in.B, t);
+    check_same_order(*g.b0, *fb);
+  }
+  compare_centrelines(opt, g, fa, fb, t, tt, scalars);
+  if (fb) compare_fields(opt, g, fa, *fb, t, tt, scalars);
+  if (!opt.interpolate) midplane_rows(g, fa, fb, t, tt);
+}
+
+/// Step 7: the centreline and field summaries over the times.
+void summarise_times(const Inputs& in, const TimeTables& tt, nlohmann::json& m, nlohmann::json& scalars)
+{
+  m["times_s"] = tt.times_used;
   m["centreline"] = {{"definition",
                       "volume-weighted centroid of each cross-section layer of nodes grouped by reference axial "
                       "coordinate; distance |c_a(s) - c_ref(s)|, max over layers and trapezoidal RMS over s, relative "
                       "to the length L"},
-                     {"times", cl_json},
+                     {"times", tt.cl_json},
                      {"csv", "compare/centrelines.csv"}};
-  if (B) {
-    m["centreline"]["max_rel_length"] = cl_max;
-    m["centreline"]["rms_rel_length"] = cl_rms;
-    scalars["centreline.max_rel"] = cl_max;
-    scalars["centreline.rms_rel"] = cl_rms;
-    m["fields"] = fe_json;
-    for (const auto& [name, v] : field_l2_max) scalars[fmt::format("field.{}.l2_rel", name)] = v;
-    for (const auto& [name, v] : field_linf_max) scalars[fmt::format("field.{}.linf_rel", name)] = v;
+  if (in.B) {
+    m["centreline"]["max_rel_length"] = tt.cl_max;
+    m["centreline"]["rms_rel_length"] = tt.cl_rms;
+    scalars["centreline.max_rel"] = tt.cl_max;
+    scalars["centreline.rms_rel"] = tt.cl_rms;
+    m["fields"] = tt.fe_json;
+    for (const auto& [name, v] : tt.field_l2_max) scalars[fmt::format("field.{}.l2_rel", name)] = v;
+    for (const auto& [name, v] : tt.field_linf_max) scalars[fmt::format("field.{}.linf_rel", name)] = v;
   }
+}
 
-  // Tip displacement history.
-  std::string tip_csv = fmt::format("time_s,{0}_tip_x_m,{0}_tip_y_m,{0}_tip_z_m", sa);
+/// Step 8: the tip displacement history of both (its distance) or of A alone; returns its CSV.
+std::string compare_tip_history(const Inputs& in, const TimeTables& tt, nlohmann::json& m, nlohmann::json& scalars)
+{
+  const auto& A = in.A;
+  const auto& B = in.B;
+  std::string tip_csv = fmt::format("time_s,{0}_tip_x_m,{0}_tip_y_m,{0}_tip_z_m", tt.sa);
   if (B) {
     const TipHistoryDifference th = tip_history_difference(A.history, B->history);
     m["tip_history"] = th.to_json();
     scalars["tip_history.max_rel"] = th.max_rel();
     scalars["tip_history.rms_rel"] = th.rms_rel();
-    tip_csv += fmt::format(",{0}_tip_x_m,{0}_tip_y_m,{0}_tip_z_m,distance_m\n", sb);
+    tip_csv += fmt::format(",{0}_tip_x_m,{0}_tip_y_m,{0}_tip_z_m,distance_m\n", tt.sb);
     for (std::size_t k = 0; k < th.time.size(); ++k)
       tip_csv += fmt::format("{},{},{},{},{},{},{},{}\n", fmt_num(th.time[k]), fmt_num(th.a[k][0]),
                              fmt_num(th.a[k][1]), fmt_num(th.a[k][2]), fmt_num(th.ref[k][0]), fmt_num(th.ref[k][1]),
@@ -365,64 +464,92 @@ nlohmann::json compare_runs(const CompareOptions& opt)
       tip_csv += fmt::format("{},{},{},{}\n", fmt_num(t[k]), fmt_num(u[0]), fmt_num(u[1]), fmt_num(u[2]));
     }
   }
-  for (double t : times_used) {
+  for (const auto& tj : tt.times_used) {
+    const double t = tj.get<double>();
     const Eigen::Vector3d u = tip_displacement_at(A.history, t);
-    scalars[fmt::format("{}.tip_x@{}", sa, time_key(t))] = u[0];
-    if (B) scalars[fmt::format("{}.tip_x@{}", sb, time_key(t))] = tip_displacement_at(B->history, t)[0];
+    scalars[fmt::format("{}.tip_x@{}", tt.sa, time_key(t))] = u[0];
+    if (B) scalars[fmt::format("{}.tip_x@{}", tt.sb, time_key(t))] = tip_displacement_at(B->history, t)[0];
   }
+  return tip_csv;
+}
 
-  // Taylor bar: geometry metrics at the last common frame, from the frames of both solvers.
-  if (rc.wall) {
-    const Frame la = A.series.read(A.series.nearest(t_end));
-    const TaylorBarMetrics ta = taylor_bar_metrics(la, a0, rc.wall_point, rc.wall_normal, rc.spacing);
-    m["taylor_bar"][sa] = ta.to_json();
-    scalars[sa + ".final_length_m"] = ta.final_length;
-    scalars[sa + ".impact_radius_m"] = ta.impact_radius;
-    scalars[sa + ".contact_radius_m"] = ta.contact_radius;
-    scalars[sa + ".lift_m"] = ta.lift;
-    if (ta.max_plastic_strain) scalars[sa + ".max_plastic_strain"] = *ta.max_plastic_strain;
-    if (B) {
-      const Frame lb = B->series.read(B->series.nearest(la.time));
-      const TaylorBarMetrics tb = taylor_bar_metrics(lb, *b0, rc.wall_point, rc.wall_normal, rc.spacing);
-      m["taylor_bar"][sb] = tb.to_json();
-      scalars[sb + ".final_length_m"] = tb.final_length;
-      scalars[sb + ".impact_radius_m"] = tb.impact_radius;
-      scalars[sb + ".contact_radius_m"] = tb.contact_radius;
-      scalars[sb + ".lift_m"] = tb.lift;
-      nlohmann::json d = {{"final_length_rel_diff", num(rel_diff(ta.final_length, tb.final_length))},
-                          {"impact_radius_rel_diff", num(rel_diff(ta.impact_radius, tb.impact_radius))}};
-      scalars["taylor.final_length_rel_diff"] = std::abs(rel_diff(ta.final_length, tb.final_length));
-      scalars["taylor.impact_radius_rel_diff"] = std::abs(rel_diff(ta.impact_radius, tb.impact_radius));
-      if (tb.max_plastic_strain) scalars[sb + ".max_plastic_strain"] = *tb.max_plastic_strain;
-      if (ta.max_plastic_strain && tb.max_plastic_strain) {
-        const double r = rel_diff(*ta.max_plastic_strain, *tb.max_plastic_strain);
-        d["max_plastic_strain_rel_diff"] = num(r);
-        if (std::isfinite(r)) scalars["taylor.max_plastic_strain_rel_diff"] = std::abs(r);
-      }
-      m["taylor_bar"]["differences"] = d;
+/// The Taylor-bar geometry scalars of one solver's metrics under `label`.
+void taylor_scalars(const std::string& label, const TaylorBarMetrics& tm, nlohmann::json& scalars)
+{
+  scalars[label + ".final_length_m"] = tm.final_length;
+  scalars[label + ".impact_radius_m"] = tm.impact_radius;
+  scalars[label + ".contact_radius_m"] = tm.contact_radius;
+  scalars[label + ".lift_m"] = tm.lift;
+}
+
+/// Step 9 (wall cases): Taylor-bar geometry metrics at the last common frame, from the frames of
+/// both solvers, their relative differences, and the values the solvers put in their summaries.
+void compare_taylor_bar(const Inputs& in, const ReferenceGeometry& g, const TimeTables& tt, double t_end,
+                        nlohmann::json& m, nlohmann::json& scalars)
+{
+  const auto& rc = in.rc;
+  const Frame la = in.A.series.read(in.A.series.nearest(t_end));
+  const TaylorBarMetrics ta = taylor_bar_metrics(la, g.a0, rc.wall_point, rc.wall_normal, rc.spacing);
+  m["taylor_bar"][tt.sa] = ta.to_json();
+  taylor_scalars(tt.sa, ta, scalars);
+  if (ta.max_plastic_strain) scalars[tt.sa + ".max_plastic_strain"] = *ta.max_plastic_strain;
+  if (in.B) {
+    const Frame lb = in.B->series.read(in.B->series.nearest(la.time));
+    const TaylorBarMetrics tb = taylor_bar_metrics(lb, *g.b0, rc.wall_point, rc.wall_normal, rc.spacing);
+    m["taylor_bar"][tt.sb] = tb.to_json();
+    taylor_scalars(tt.sb, tb, scalars);
+    nlohmann::json d = {{"final_length_rel_diff", num(rel_diff(ta.final_length, tb.final_length))},
+                        {"impact_radius_rel_diff", num(rel_diff(ta.impact_radius, tb.impact_radius))}};
+    scalars["taylor.final_length_rel_diff"] = std::abs(rel_diff(ta.final_length, tb.final_length));
+    scalars["taylor.impact_radius_rel_diff"] = std::abs(rel_diff(ta.impact_radius, tb.impact_radius));
+    if (tb.max_plastic_strain) scalars[tt.sb + ".max_plastic_strain"] = *tb.max_plastic_strain;
+    if (ta.max_plastic_strain && tb.max_plastic_strain) {
+      const double r = rel_diff(*ta.max_plastic_strain, *tb.max_plastic_strain);
+      d["max_plastic_strain_rel_diff"] = num(r);
+      if (std::isfinite(r)) scalars["taylor.max_plastic_strain_rel_diff"] = std::abs(r);
     }
-    // Values the solvers put in their summary themselves, when they do.
-    for (const SolverOutput* o : std::vector<const SolverOutput*>{&A, B ? &*B : nullptr})
-      if (o)
-        for (const char* k : {"final_length_m", "impact_radius_m", "contact_radius_m", "lift_m",
-                              "max_equivalent_plastic_strain"})
-          if (o->summary.contains(k)) m["taylor_bar"][o->label]["summary_" + std::string(k)] = o->summary[k];
+    m["taylor_bar"]["differences"] = d;
   }
+  for (const SolverOutput* o : outputs(in))
+    for (const char* k :
+         {"final_length_m", "impact_radius_m", "contact_radius_m", "lift_m", "max_equivalent_plastic_strain"})
+      if (o->summary.contains(k)) m["taylor_bar"][o->label]["summary_" + std::string(k)] = o->summary[k];
+}
 
+/// Step 10: the CSV tables under out_dir/compare/ and metrics.json.
+void write_outputs(const Inputs& in, const TimeTables& tt, const std::string& tip_csv, nlohmann::json& m)
+{
+  const std::string& out_dir = in.out_dir;
+  io::make_directories(out_dir + "/compare");
+  io::write_text_atomic(out_dir + "/compare/centrelines.csv", tt.cl_csv);
+  io::write_text_atomic(out_dir + "/compare/tip_history.csv", tip_csv);
+  if (in.B) io::write_text_atomic(out_dir + "/compare/field_errors.csv", tt.fe_csv);
+  if (!tt.mp_csv.empty()) io::write_text_atomic(out_dir + "/compare/midplane.csv", tt.mp_csv);
+  m["tables"] = {{"centrelines", "compare/centrelines.csv"}, {"tip_history", "compare/tip_history.csv"}};
+  if (in.B) m["tables"]["field_errors"] = "compare/field_errors.csv";
+  if (!tt.mp_csv.empty()) m["tables"]["midplane"] = "compare/midplane.csv";
+  io::write_json_atomic(out_dir + "/metrics.json", m);
+}
+
+}  // namespace
+
+nlohmann::json compare_runs(const CompareOptions& opt)
+{
+  const Inputs in = open_inputs(opt);
+  const ReferenceGeometry g = reference_geometry(opt, in);
+  const double t_end = common_end_time(in);
+  const std::vector<double> times = comparison_times(opt, in, t_end);
+  nlohmann::json m = metrics_header(opt, in, g);
+  nlohmann::json scalars = nlohmann::json::object();
+  conservation(in, m, scalars);
+  TimeTables tt = start_tables(in, opt, g.a0);
+  for (double t : times) compare_at_time(opt, in, g, t, tt, scalars);
+  summarise_times(in, tt, m, scalars);
+  const std::string tip_csv = compare_tip_history(in, tt, m, scalars);
+  if (in.rc.wall) compare_taylor_bar(in, g, tt, t_end, m, scalars);
   m["scalars"] = scalars;
-  m["checks"] = evaluate(tol, scalars, "compare", rc.spacing);
-
-  if (opt.write) {
-    io::make_directories(out_dir + "/compare");
-    io::write_text_atomic(out_dir + "/compare/centrelines.csv", cl_csv);
-    io::write_text_atomic(out_dir + "/compare/tip_history.csv", tip_csv);
-    if (B) io::write_text_atomic(out_dir + "/compare/field_errors.csv", fe_csv);
-    if (!mp_csv.empty()) io::write_text_atomic(out_dir + "/compare/midplane.csv", mp_csv);
-    m["tables"] = {{"centrelines", "compare/centrelines.csv"}, {"tip_history", "compare/tip_history.csv"}};
-    if (B) m["tables"]["field_errors"] = "compare/field_errors.csv";
-    if (!mp_csv.empty()) m["tables"]["midplane"] = "compare/midplane.csv";
-    io::write_json_atomic(out_dir + "/metrics.json", m);
-  }
+  m["checks"] = evaluate(in.tol, scalars, "compare", in.rc.spacing);
+  if (opt.write) write_outputs(in, tt, tip_csv, m);
   return m;
 }
 

@@ -18,6 +18,7 @@
 
 #include <fmt/format.h>
 
+#include "cases/memory_estimate.h"
 #include "cases/scene.h"
 #include "compare/case_metrics.h"
 #include "compare/compare_runs.h"
@@ -266,33 +267,69 @@ ReuseDecision reuse_decision(const std::string& dir, const std::string& solver, 
   return d;
 }
 
-nlohmann::json run_convergence(const ConvergeOptions& o)
+namespace {
+
+/// What a study is run on: the validated options, the case, where it writes, its tolerances and
+/// the times the runs are compared at.
+struct Study {
+  const ConvergeOptions& o;
+  Scene scene;
+  std::string out;
+  Tolerances tol;
+  std::string tol_file;
+  std::vector<double> times;
+  bool fem_ref = false;  ///< FE in the study: the finest FE run is every solver's reference
+  int finest = 0;        ///< level index of the finest run
+
+  double spacing(int level) const { return scene.spacing / std::pow(2.0, level); }
+  bool has(const char* solver) const { return std::find(o.solvers.begin(), o.solvers.end(), solver) != o.solvers.end(); }
+};
+
+Study prepare_study(const ConvergeOptions& o)
 {
   if (o.levels < 1) throw CompareError("converge: --levels must be at least 1");
   for (const auto& s : o.solvers)
     if (s != "sph" && s != "fem") throw CompareError(fmt::format("converge: unknown solver '{}'", s));
-  Scene scene;
+  Study st{o, Scene{}, "", Tolerances{}, o.tolerances, {}};
   try {
-    scene = load_scene(o.case_file, o.sets);
+    st.scene = load_scene(o.case_file, o.sets);
   } catch (const CaseError& e) {
     throw CompareError(e.what());
   }
-  const std::string out = o.out_dir.empty() ? "convergence/" + scene.name : o.out_dir;
-  io::make_directories(out);
-  Tolerances tol;
-  std::string tol_file = o.tolerances;
-  if (tol_file.empty()) {
+  st.out = o.out_dir.empty() ? "convergence/" + st.scene.name : o.out_dir;
+  if (st.tol_file.empty()) {
     const fs::path cand = fs::path(o.case_file).parent_path() / "tolerances.toml";
-    if (fs::exists(cand)) tol_file = cand.string();
+    if (fs::exists(cand)) st.tol_file = cand.string();
   }
-  if (!tol_file.empty()) tol = read_tolerances(tol_file);
-  const std::vector<double> times = resolve_times(o, scene, tol);
+  if (!st.tol_file.empty()) st.tol = read_tolerances(st.tol_file);
+  st.times = resolve_times(o, st.scene, st.tol);
+  st.fem_ref = st.has("fem");
+  st.finest = o.levels - 1;
+  return st;
+}
 
-  // 1. The runs, reused when done at the same spacing (unless --force).
-  std::map<std::pair<std::string, int>, RunRecord> runs;
+/// The memory preflight of `sphfem run` (cases/memory_estimate.h) at the finest level, before the
+/// first level runs: a study whose finest level would not fit is refused (CaseError, exit 2) now,
+/// not after the coarser levels have run.
+void preflight_finest_level(const Study& st)
+{
+  std::vector<std::string> sets = st.o.sets;
+  sets.push_back(fmt::format("discretisation.spacing={:.17g}", st.spacing(st.finest)));
+  const Scene finest = load_scene(st.o.case_file, sets);
+  for (const auto& s : st.o.solvers) preflight_memory(finest, s);
+}
+
+using Runs = std::map<std::pair<std::string, int>, RunRecord>;
+
+/// Step 1: every (solver, level) run, reused when done at the same spacing, case text and build
+/// (unless --force), else run through `sphfem run`.
+Runs run_levels(const Study& st)
+{
+  const ConvergeOptions& o = st.o;
+  Runs runs;
   for (int k = 0; k < o.levels; ++k) {
-    const double h = scene.spacing / std::pow(2.0, k);
-    const std::string dir = fmt::format("{}/level_{}", out, k);
+    const double h = st.spacing(k);
+    const std::string dir = fmt::format("{}/level_{}", st.out, k);
     for (const auto& s : o.solvers) {
       RunRecord r;
       r.solver = s;
@@ -322,158 +359,218 @@ nlohmann::json run_convergence(const ConvergeOptions& o)
       runs[{s, k}] = r;
     }
   }
+  return runs;
+}
 
-  // 2. The reference: the finest FE run, else the finest run of each solver (self-convergence).
-  const bool fem_ref = std::find(o.solvers.begin(), o.solvers.end(), "fem") != o.solvers.end();
-  const int finest = o.levels - 1;
+/// Step 2: convergence.json's description of the study and of its reference.
+nlohmann::json study_header(const Study& st)
+{
+  const ConvergeOptions& o = st.o;
   nlohmann::json j;
   j["schema"] = "sphfem-convergence/1";
-  j["case"] = scene.name;
+  j["case"] = st.scene.name;
   j["case_file"] = o.case_file;
   j["sets"] = o.sets;
   j["levels"] = o.levels;
   j["solvers"] = o.solvers;
-  j["times_s"] = times;
-  j["reference"] = fem_ref ? nlohmann::json{{"kind", "finest_fem"}, {"solver", "fem"}, {"level", finest}}
-                           : nlohmann::json{{"kind", "finest_same_solver"}, {"level", finest}};
+  j["times_s"] = st.times;
+  j["reference"] = st.fem_ref ? nlohmann::json{{"kind", "finest_fem"}, {"solver", "fem"}, {"level", st.finest}}
+                              : nlohmann::json{{"kind", "finest_same_solver"}, {"level", st.finest}};
   j["reference"]["note"] =
-      fem_ref ? "errors against the FE run at the finest level (no analytic solution for this case)"
-              : "self-convergence: errors against the finest run of the same solver (no FE run in the study)";
+      st.fem_ref ? "errors against the FE run at the finest level (no analytic solution for this case)"
+                 : "self-convergence: errors against the finest run of the same solver (no FE run in the study)";
   j["order_fit"] = "least squares of log(error) on log(spacing) over the finest three levels with a non-zero error";
+  return j;
+}
 
-  std::string err_csv = "solver,level,spacing_m,n_nodes,wall_s,metric,error\n";
-  std::string sc_csv = "solver,level,spacing_m,metric,value\n";
-  std::string ord_csv = "solver,metric,order,levels_used\n";
+/// The tables the study accumulates, in the order the rows are made.
+struct Tables {
+  std::string errors = "solver,level,spacing_m,n_nodes,wall_s,metric,error\n";
+  std::string scalars = "solver,level,spacing_m,metric,value\n";
+  std::string orders_csv = "solver,metric,order,levels_used\n";
   nlohmann::json levels = nlohmann::json::array();
-  nlohmann::json orders, rich, flat = nlohmann::json::object();
+  nlohmann::json orders, richardson, flat = nlohmann::json::object();
+};
 
-  for (const auto& s : o.solvers) {
-    const std::string ref_solver = fem_ref ? "fem" : s;
-    const RunRecord& ref = runs.at({ref_solver, finest});
-    std::map<std::string, std::vector<double>> err_h, err_v;
-    std::map<std::string, std::vector<double>> sc_h, sc_v;
-    for (int k = 0; k < o.levels; ++k) {
-      const RunRecord& r = runs.at({s, k});
-      nlohmann::json lv = {{"solver", s},
-                           {"level", k},
-                           {"spacing_m", r.spacing},
-                           {"dir", r.dir},
-                           {"n_nodes", r.summary.value("n_nodes", 0)},
-                           {"min_edge_m", r.summary.value("min_edge_m", 0.0)},
-                           {"dt_s", r.summary.value("dt_s", 0.0)},
-                           {"wall_s", r.summary.value("wall_s", 0.0)},
-                           {"process_s", r.process_s},
-                           {"reused", r.reused},
-                           {"machine", r.summary.value("machine", "")},
-                           {"commit", r.summary.value("build", nlohmann::json::object()).value("commit", "not recorded")},
-                           {"build", r.summary.value("build", nlohmann::json::object()).value("id", "not recorded")},
-                           {"threads", r.summary.value("threads", 0)}};
-      const nlohmann::json scal = run_scalars(r, times);
-      lv["scalars"] = scal;
-      for (auto& [key, v] : scal.items()) {
-        sc_h[key].push_back(r.spacing);
-        sc_v[key].push_back(v.get<double>());
-        sc_csv += fmt::format("{},{},{},{},{}\n", s, k, num(r.spacing), key, num(v.get<double>()));
-      }
-      if (!(s == ref_solver && k == finest)) {
-        CompareOptions co;
-        co.run_dir = r.dir;
-        co.solver = s;
-        co.reference = ref_solver;
-        co.reference_dir = ref.dir;
-        co.times = times;
-        co.interpolate = (k != finest);
-        co.require_reference = true;
-        co.write = false;
-        co.tolerances = tol_file;
-        const nlohmann::json m = compare_runs(co);
-        nlohmann::json le;
-        for (auto& [key, v] : m["scalars"].items())
-          if (tabulated(key) && v.is_number()) {
-            le[key] = v;
-            err_h[key].push_back(r.spacing);
-            err_v[key].push_back(v.get<double>());
-            err_csv += fmt::format("{},{},{},{},{},{},{}\n", s, k, num(r.spacing), lv["n_nodes"].get<long>(),
-                                   num(lv["wall_s"].get<double>()), key, num(v.get<double>()));
-          }
-        lv["errors"] = le;
-      }
-      levels.push_back(lv);
+/// Values per metric: spacing and value of every level that has one.
+using MetricSeries = std::map<std::string, std::vector<double>>;
+
+/// convergence.json's entry of one run (without its scalars and errors).
+nlohmann::json level_entry(const RunRecord& r)
+{
+  const nlohmann::json build = r.summary.value("build", nlohmann::json::object());
+  return {{"solver", r.solver},
+          {"level", r.level},
+          {"spacing_m", r.spacing},
+          {"dir", r.dir},
+          {"n_nodes", r.summary.value("n_nodes", 0)},
+          {"min_edge_m", r.summary.value("min_edge_m", 0.0)},
+          {"dt_s", r.summary.value("dt_s", 0.0)},
+          {"wall_s", r.summary.value("wall_s", 0.0)},
+          {"process_s", r.process_s},
+          {"reused", r.reused},
+          {"machine", r.summary.value("machine", "")},
+          {"commit", build.value("commit", "not recorded")},
+          {"build", build.value("id", "not recorded")},
+          {"threads", r.summary.value("threads", 0)}};
+}
+
+/// The tabulated error metrics of run `r` against the reference run `ref` (compare_runs, nothing
+/// written); adds them to the series and the error table.
+nlohmann::json level_errors(const Study& st, const RunRecord& r, const RunRecord& ref, MetricSeries& err_h,
+                            MetricSeries& err_v, nlohmann::json& lv, Tables& t)
+{
+  CompareOptions co;
+  co.run_dir = r.dir;
+  co.solver = r.solver;
+  co.reference = ref.solver;
+  co.reference_dir = ref.dir;
+  co.times = st.times;
+  co.interpolate = (r.level != st.finest);
+  co.require_reference = true;
+  co.write = false;
+  co.tolerances = st.tol_file;
+  const nlohmann::json m = compare_runs(co);
+  nlohmann::json le;
+  for (auto& [key, v] : m["scalars"].items())
+    if (tabulated(key) && v.is_number()) {
+      le[key] = v;
+      err_h[key].push_back(r.spacing);
+      err_v[key].push_back(v.get<double>());
+      t.errors += fmt::format("{},{},{},{},{},{},{}\n", r.solver, r.level, num(r.spacing), lv["n_nodes"].get<long>(),
+                              num(lv["wall_s"].get<double>()), key, num(v.get<double>()));
     }
-    for (const auto& [key, hs] : err_h) {
-      const OrderFit f = fit_order(hs, err_v[key]);
-      orders[s][key] = {{"order", f.valid ? nlohmann::json(f.order) : nlohmann::json(nullptr)},
-                        {"levels_used", f.levels_used}};
-      if (f.valid) flat[fmt::format("order.{}.{}", s, key)] = f.order;
-      ord_csv += fmt::format("{},{},{},{}\n", s, key, f.valid ? num(f.order) : "nan", f.levels_used);
-      // The error at the finest level that has one.
-      double finest_err = std::numeric_limits<double>::quiet_NaN(), hmin = 1e300;
-      for (std::size_t i = 0; i < hs.size(); ++i)
-        if (hs[i] < hmin) {
-          hmin = hs[i];
-          finest_err = err_v[key][i];
-        }
-      flat[fmt::format("finest.{}.{}", s, key)] = finest_err;
-    }
-    for (const auto& [key, hs] : sc_h) {
-      const Richardson r = richardson(hs, sc_v[key]);
-      rich[s][key] = {{"finest", r.finest},
-                      {"extrapolated", r.valid ? nlohmann::json(r.extrapolated) : nlohmann::json(nullptr)},
-                      {"order", r.valid ? nlohmann::json(r.order) : nlohmann::json(nullptr)},
-                      {"valid", r.valid},
-                      {"note", r.note}};
-      if (r.valid) {
-        rich[s][key]["finest_error_estimate"] = std::abs(r.finest - r.extrapolated);
-        sc_csv += fmt::format("{},richardson,0,{},{}\n", s, key, num(r.extrapolated));
+  return le;
+}
+
+/// Observed order of every error metric of `label` (a solver, or "sph_vs_fem") and its error at the
+/// finest level that has one.
+void fit_orders(const std::string& label, const MetricSeries& err_h, const MetricSeries& err_v, Tables& t)
+{
+  for (const auto& [key, hs] : err_h) {
+    const std::vector<double>& ev = err_v.at(key);
+    const OrderFit f = fit_order(hs, ev);
+    t.orders[label][key] = {{"order", f.valid ? nlohmann::json(f.order) : nlohmann::json(nullptr)},
+                            {"levels_used", f.levels_used}};
+    if (f.valid) t.flat[fmt::format("order.{}.{}", label, key)] = f.order;
+    t.orders_csv += fmt::format("{},{},{},{}\n", label, key, f.valid ? num(f.order) : "nan", f.levels_used);
+    double finest_err = std::numeric_limits<double>::quiet_NaN(), hmin = 1e300;
+    for (std::size_t i = 0; i < hs.size(); ++i)
+      if (hs[i] < hmin) {
+        hmin = hs[i];
+        finest_err = ev[i];
       }
+    t.flat[fmt::format("finest.{}.{}", label, key)] = finest_err;
+  }
+}
+
+/// Richardson extrapolation of every scalar of solver `s` over its finest three levels.
+void extrapolate_scalars(const std::string& s, const MetricSeries& sc_h, const MetricSeries& sc_v, Tables& t)
+{
+  for (const auto& [key, hs] : sc_h) {
+    const Richardson r = richardson(hs, sc_v.at(key));
+    t.richardson[s][key] = {{"finest", r.finest},
+                            {"extrapolated", r.valid ? nlohmann::json(r.extrapolated) : nlohmann::json(nullptr)},
+                            {"order", r.valid ? nlohmann::json(r.order) : nlohmann::json(nullptr)},
+                            {"valid", r.valid},
+                            {"note", r.note}};
+    if (r.valid) {
+      t.richardson[s][key]["finest_error_estimate"] = std::abs(r.finest - r.extrapolated);
+      t.scalars += fmt::format("{},richardson,0,{},{}\n", s, key, num(r.extrapolated));
     }
   }
+}
 
-  // 3. SPH against FE on the same node set at every level (both solvers in the study).
-  if (fem_ref && std::find(o.solvers.begin(), o.solvers.end(), "sph") != o.solvers.end()) {
-    std::map<std::string, std::vector<double>> hh, vv;
-    for (int k = 0; k < o.levels; ++k) {
-      CompareOptions co;
-      co.run_dir = runs.at({"sph", k}).dir;
-      co.solver = "sph";
-      co.reference = "fem";
-      co.times = times;
-      co.require_reference = true;
-      co.tolerances = tol_file;
-      const nlohmann::json m = compare_runs(co);  // writes level_k/metrics.json and level_k/compare/
-      const double h = runs.at({"sph", k}).spacing;
-      for (auto& [key, v] : m["scalars"].items())
-        if (tabulated(key) && v.is_number()) {
-          hh[key].push_back(h);
-          vv[key].push_back(v.get<double>());
-          err_csv += fmt::format("sph_vs_fem,{},{},{},{},{},{}\n", k, num(h), runs.at({"sph", k}).summary.value("n_nodes", 0),
-                                 num(runs.at({"sph", k}).summary.value("wall_s", 0.0)), key, num(v.get<double>()));
-        }
+/// Step 3, per solver: every level's entry, scalars and errors against the reference, then the
+/// observed orders and the Richardson values.
+void tabulate_solver(const Study& st, const Runs& runs, const std::string& s, Tables& t)
+{
+  const std::string ref_solver = st.fem_ref ? "fem" : s;
+  const RunRecord& ref = runs.at({ref_solver, st.finest});
+  MetricSeries err_h, err_v, sc_h, sc_v;
+  for (int k = 0; k < st.o.levels; ++k) {
+    const RunRecord& r = runs.at({s, k});
+    nlohmann::json lv = level_entry(r);
+    const nlohmann::json scal = run_scalars(r, st.times);
+    lv["scalars"] = scal;
+    for (auto& [key, v] : scal.items()) {
+      sc_h[key].push_back(r.spacing);
+      sc_v[key].push_back(v.get<double>());
+      t.scalars += fmt::format("{},{},{},{},{}\n", s, k, num(r.spacing), key, num(v.get<double>()));
     }
-    for (const auto& [key, hs] : hh) {
-      const OrderFit f = fit_order(hs, vv[key]);
-      orders["sph_vs_fem"][key] = {{"order", f.valid ? nlohmann::json(f.order) : nlohmann::json(nullptr)},
+    if (!(s == ref_solver && k == st.finest)) lv["errors"] = level_errors(st, r, ref, err_h, err_v, lv, t);
+    t.levels.push_back(lv);
+  }
+  fit_orders(s, err_h, err_v, t);
+  extrapolate_scalars(s, sc_h, sc_v, t);
+}
+
+/// Step 4 (both solvers in the study): SPH against FE on the same node set at every level; writes
+/// level_k/metrics.json and level_k/compare/.
+void tabulate_sph_vs_fem(const Study& st, const Runs& runs, Tables& t)
+{
+  MetricSeries hh, vv;
+  for (int k = 0; k < st.o.levels; ++k) {
+    const RunRecord& r = runs.at({"sph", k});
+    CompareOptions co;
+    co.run_dir = r.dir;
+    co.solver = "sph";
+    co.reference = "fem";
+    co.times = st.times;
+    co.require_reference = true;
+    co.tolerances = st.tol_file;
+    const nlohmann::json m = compare_runs(co);
+    for (auto& [key, v] : m["scalars"].items())
+      if (tabulated(key) && v.is_number()) {
+        hh[key].push_back(r.spacing);
+        vv[key].push_back(v.get<double>());
+        t.errors += fmt::format("sph_vs_fem,{},{},{},{},{},{}\n", k, num(r.spacing), r.summary.value("n_nodes", 0),
+                                num(r.summary.value("wall_s", 0.0)), key, num(v.get<double>()));
+      }
+  }
+  // The finest error of sph_vs_fem is its last level's (every level has the same metrics).
+  for (const auto& [key, hs] : hh) {
+    const OrderFit f = fit_order(hs, vv[key]);
+    t.orders["sph_vs_fem"][key] = {{"order", f.valid ? nlohmann::json(f.order) : nlohmann::json(nullptr)},
                                    {"levels_used", f.levels_used}};
-      if (f.valid) flat[fmt::format("order.sph_vs_fem.{}", key)] = f.order;
-      ord_csv += fmt::format("sph_vs_fem,{},{},{}\n", key, f.valid ? num(f.order) : "nan", f.levels_used);
-      flat[fmt::format("finest.sph_vs_fem.{}", key)] = vv[key].back();
-    }
+    if (f.valid) t.flat[fmt::format("order.sph_vs_fem.{}", key)] = f.order;
+    t.orders_csv += fmt::format("sph_vs_fem,{},{},{}\n", key, f.valid ? num(f.order) : "nan", f.levels_used);
+    t.flat[fmt::format("finest.sph_vs_fem.{}", key)] = vv[key].back();
   }
+}
 
-  j["runs"] = levels;
-  j["orders"] = orders;
-  j["richardson"] = rich;
-  j["scalars"] = flat;
-  j["tolerances_file"] = tol_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(tol_file);
-  j["checks"] = evaluate(tol, flat, "convergence", scene.spacing / std::pow(2.0, o.levels - 1));
+/// Step 5: the checks of the tolerances, convergence.json and the three tables.
+nlohmann::json write_study(const Study& st, nlohmann::json j, const Tables& t)
+{
+  j["runs"] = t.levels;
+  j["orders"] = t.orders;
+  j["richardson"] = t.richardson;
+  j["scalars"] = t.flat;
+  j["tolerances_file"] = st.tol_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(st.tol_file);
+  j["checks"] = evaluate(st.tol, t.flat, "convergence", st.spacing(st.finest));
   j["tables"] = {{"errors", "convergence_errors.csv"},
                  {"orders", "convergence_orders.csv"},
                  {"scalars", "convergence_scalars.csv"}};
-  io::write_text_atomic(out + "/convergence_errors.csv", err_csv);
-  io::write_text_atomic(out + "/convergence_orders.csv", ord_csv);
-  io::write_text_atomic(out + "/convergence_scalars.csv", sc_csv);
-  io::write_json_atomic(out + "/convergence.json", j);
+  io::write_text_atomic(st.out + "/convergence_errors.csv", t.errors);
+  io::write_text_atomic(st.out + "/convergence_orders.csv", t.orders_csv);
+  io::write_text_atomic(st.out + "/convergence_scalars.csv", t.scalars);
+  io::write_json_atomic(st.out + "/convergence.json", j);
   return j;
+}
+
+}  // namespace
+
+nlohmann::json run_convergence(const ConvergeOptions& o)
+{
+  const Study st = prepare_study(o);
+  preflight_finest_level(st);
+  io::make_directories(st.out);
+  const Runs runs = run_levels(st);
+  nlohmann::json j = study_header(st);
+  Tables t;
+  for (const auto& s : o.solvers) tabulate_solver(st, runs, s, t);
+  if (st.fem_ref && st.has("sph")) tabulate_sph_vs_fem(st, runs, t);
+  return write_study(st, std::move(j), t);
 }
 
 }  // namespace sphfem::compare

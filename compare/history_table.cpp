@@ -41,9 +41,12 @@ HistoryTable read_history(const std::string& path)
   HistoryTable t;
   t.file = path;
   std::string line;
-  if (!std::getline(is, line)) throw CompareError(fmt::format("{}: empty file", path));
+  long n = 1;
+  bool header = false;
+  while ((header = static_cast<bool>(std::getline(is, line))) && !line.empty() && line[0] == '#') ++n;
+  if (!header) throw CompareError(fmt::format("{}: empty file", path));
   t.columns = split(line);
-  for (long n = 2; std::getline(is, line); ++n) {
+  for (++n; std::getline(is, line); ++n) {
     if (line.empty()) continue;
     const auto cells = split(line);
     if (cells.size() != t.columns.size())

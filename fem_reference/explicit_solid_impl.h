@@ -633,11 +633,10 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   io::update_summary(opt.out_dir, "fem", j);
   if (!opt.quiet)
     fmt::print("fem: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/element-step "
-               "({:.1f} CPU ns/element-step over {} threads), energy error {:.3e}, momentum drift {:.3e}, angular "
-               "momentum drift {:.3e}\n",
+               "({:.1f} CPU ns/element-step over {} threads), energy error {:.3e}, {}\n",
                loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(nc),
                j["cpu_ns_per_element_step"].get<double>(), omp_get_max_threads(), rec.energy_error(),
-               rec.momentum_drift(), rec.angular_momentum_drift());
+               rec.momentum_report());
   if (loop.status != "completed") throw InstabilityError(loop.message);
   return j;
 }

@@ -54,6 +54,16 @@ SolidRecorder<dim>::SolidRecorder(const std::string& out_dir, const std::string&
   // must not read as a 100 % departure. 1e-12 of M c^2 (the body moving at the P-wave speed).
   double M = 0.0;
   for (double m : mass) M += m;
+  total_mass_ = M;
+  std::vector<std::string> supports;
+  if (!scene.boundary.fixed.empty()) {
+    std::string tags;
+    for (NodeTag t : scene.boundary.fixed) tags += std::string(tags.empty() ? "" : ", ") + node_tag_name(t);
+    supports.push_back("fixed nodes " + tags);
+  }
+  if (scene.boundary.wall) supports.push_back(fmt::format("the {} wall", scene.boundary.wall_contact));
+  if (scene.manufactured.enabled) supports.push_back("the manufactured driven nodes and body force");
+  for (const auto& s : supports) supports_ += (supports_.empty() ? "" : " and ") + s;
   const auto& mat = scene.material;
   e_floor_ = 1e-12 * M * (mat.bulk_modulus + 4.0 / 3.0 * mat.shear_modulus) / mat.density;
   cells_flat_.reserve(nodes.cells.size() * NodeSet<dim>::nodes_per_cell);
@@ -102,6 +112,7 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame)
     k0_ = K;
   }
   k_max_ = std::max(k_max_, K);
+  p_last_ = p;
   momentum_drift_ = std::max(momentum_drift_, (p - p0_).norm() / p_scale_);
   angular_drift_ = std::max(angular_drift_, (L - L0_).norm() / L_scale_);
   max_abs_energy_dev_ = std::max(max_abs_energy_dev_, std::abs(E - e0_));
@@ -210,6 +221,21 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame)
 }
 
 template <int dim>
+Eigen::Vector3d SolidRecorder<dim>::support_reaction_impulse() const
+{
+  return p_last_ - p0_ - total_mass_ * last_time_ * Eigen::Vector3d(scene_.gravity.data());
+}
+
+template <int dim>
+std::string SolidRecorder<dim>::momentum_report() const
+{
+  if (!supported())
+    return fmt::format("momentum drift {:.3e}, angular momentum drift {:.3e}", momentum_drift_, angular_drift_);
+  return fmt::format("support reaction impulse |p(t) - p(0) - M g t| = {:.3e} N s ({}; momentum is not conserved)",
+                     support_reaction_impulse().norm(), supports_);
+}
+
+template <int dim>
 nlohmann::json SolidRecorder<dim>::summary_fields() const
 {
   nlohmann::json j;
@@ -220,6 +246,11 @@ nlohmann::json SolidRecorder<dim>::summary_fields() const
   j["min_edge_m"] = nodes_.min_edge_length;
   j["momentum_drift_rel"] = momentum_drift_;
   j["angular_momentum_drift_rel"] = angular_drift_;
+  if (supported()) {
+    const Eigen::Vector3d J = support_reaction_impulse();
+    j["support_reaction_impulse_N_s"] = {J[0], J[1], J[2]};
+    j["supports"] = supports_;
+  }
   j["energy_error_rel"] = energy_error_;
   j["initial_energy_J"] = e0_;
   j["final_energy_J"] = last_energy_;

@@ -4,6 +4,13 @@
 //
 // Conservation diagnostics (normalisations chosen so they stay meaningful when p(0) = 0):
 //   momentum_drift_rel         = max_t |p(t) - p(0)| / sum_a m_a |v_a(0)|
+//   support_reaction_impulse_N_s = p(t_end) - p(0) - M g t_end, bodies with supports (fixed nodes, a
+//                                wall, the driven nodes of a manufactured solution) only: by Newton's
+//                                second law for the whole body the change of momentum is the impulse
+//                                of the external forces, gravity (M g t) and the supports' reactions,
+//                                so this is the time integral of the reaction force. Such a body's
+//                                momentum is not conserved, and the run summary prints this instead
+//                                of the drift (issue 15 item 6); free bodies keep the drift.
 //   angular_momentum_drift_rel = max_t |L(t) - L(0)| / sum_a m_a |x_a(0) x v_a(0)|  (about the origin)
 //   energy_error_rel           = max_t |E(t) - E(0)| / max(E(0), max_t K(t)),
 //   E = kinetic + strain + plastic dissipation + gravity potential - work of the wall (zero: frictionless).
@@ -89,6 +96,14 @@ class SolidRecorder {
   void flush() const { history_.flush(); }
 
   double momentum_drift() const { return momentum_drift_; }
+  /// Whether the body has supports (fixed nodes, a wall, manufactured driven nodes).
+  bool supported() const { return !supports_.empty(); }
+  /// p(t) - p(0) - M g t at the last row [N s] (see the header).
+  Eigen::Vector3d support_reaction_impulse() const;
+  /// The run summary's momentum figure: "momentum drift 1.2e-15, angular momentum drift 3.4e-15" for
+  /// a free body, "support reaction impulse |p(t) - p(0) - M g t| = 1.23e+02 N s (fixed nodes base)"
+  /// for a supported one.
+  std::string momentum_report() const;
   double angular_momentum_drift() const { return angular_drift_; }
   double energy_error() const { return energy_error_; }
   double initial_energy() const { return e0_; }
@@ -111,7 +126,9 @@ class SolidRecorder {
   VtuSeries series_;
   std::vector<std::int32_t> cells_flat_;
   bool first_ = true;
-  Eigen::Vector3d p0_, L0_;
+  Eigen::Vector3d p0_, L0_, p_last_ = Eigen::Vector3d::Zero();
+  double total_mass_ = 0.0;
+  std::string supports_;  ///< "fixed nodes base", "the wall", ...; empty for a free body
   double p_scale_ = 0.0, L_scale_ = 0.0, e0_ = 0.0, k_max_ = 0.0;
   double e_floor_ = 0.0;  ///< smallest energy scale: 1e-12 M c^2 (see the constructor)
   double momentum_drift_ = 0.0, angular_drift_ = 0.0, energy_error_ = 0.0, last_energy_ = 0.0, last_kinetic_ = 0.0;

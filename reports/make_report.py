@@ -27,29 +27,35 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASE_TITLES = {"oscillating_cylinder": "Oscillating cylinder (Sec. 6.2)", "taylor_bar": "Taylor impact bar (Sec. 6.1)"}
 
 
+class Html(str):
+    """Text that is HTML already: escaped by esc(), or markup this module wrote (status_cell).
+    table() and figure() escape every other cell and caption (issue 15 item 7), so a case name,
+    machine or metric holding <, & or > cannot break the page."""
+
+
 def esc(x):
-    return html.escape(str(x))
+    return x if isinstance(x, Html) else Html(html.escape(str(x)))
 
 
 def fmt(v, spec=".4g"):
     if v is None:
-        return "–"
+        return Html("–")
     if isinstance(v, (int, float)):
-        return format(v, spec) if finite(v) else "nan"
+        return esc(format(v, spec) if finite(v) else "nan")
     return esc(v)
 
 
 def table(header, rows, cls=""):
-    out = [f'<table class="{cls}"><tr>' + "".join(f"<th>{esc(h)}</th>" for h in header) + "</tr>"]
+    out = [f'<table class="{esc(cls)}"><tr>' + "".join(f"<th>{esc(h)}</th>" for h in header) + "</tr>"]
     for r in rows:
-        out.append("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>")
+        out.append("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>")
     out.append("</table>")
     return "\n".join(out)
 
 
 def status_cell(st):
     colour = {"pass": "#1e7b34", "fail": "#b00020"}.get(st, "#666")
-    return f'<b style="color:{colour}">{esc(st)}</b>'
+    return Html(f'<b style="color:{colour}">{esc(st)}</b>')
 
 
 def provenance(run, solver):
@@ -73,7 +79,7 @@ class Page:
 
     def section(self, anchor, title):
         self.index.append((anchor, title))
-        self.parts.append(f'<h2 id="{anchor}">{esc(title)}</h2>')
+        self.parts.append(f'<h2 id="{esc(anchor)}">{esc(title)}</h2>')
 
     def p(self, text):
         self.parts.append(f"<p>{text}</p>")
@@ -83,14 +89,14 @@ class Page:
 
     def figure(self, png, caption):
         rel = os.path.relpath(png, self.out)
-        self.parts.append(f'<figure><img src="{esc(rel)}" alt="{esc(caption)}"><figcaption>{caption}'
+        self.parts.append(f'<figure><img src="{esc(rel)}" alt="{esc(caption)}"><figcaption>{esc(caption)}'
                           f"</figcaption></figure>")
 
     def raw(self, s):
         self.parts.append(s)
 
     def write(self, header):
-        nav = " · ".join(f'<a href="#{a}">{esc(t)}</a>' for a, t in self.index)
+        nav = " · ".join(f'<a href="#{esc(a)}">{esc(t)}</a>' for a, t in self.index)
         doc = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>sphfem validation report</title>
 <style>

@@ -423,9 +423,9 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   io::update_summary(opt.out_dir, "sph", j);
   if (!opt.quiet)
     fmt::print("sph: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/particle-step, "
-               "energy error {:.3e}, momentum drift {:.3e}, angular momentum drift {:.3e}\n",
+               "energy error {:.3e}, {}\n",
                loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
-               rec.energy_error(), rec.momentum_drift(), rec.angular_momentum_drift());
+               rec.energy_error(), rec.momentum_report());
   if (loop.status != "completed") throw InstabilityError(loop.message);
   return j;
 }

@@ -597,17 +597,21 @@ void FluidSolver<dim>::step(double dt)
 {
   const std::size_t nf = n_fluid_;
   const double half = 0.5 * dt;
-  double d2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : d2)
+  double d2 = 0.0, s2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : d2, s2)
   for (std::size_t a = 0; a < nf; ++a) {
     v[a] += half * acc[a];  // Eq. (12), v^{n+1/2}
     x[a] += dt * v[a];      // Eq. (12), x^{n+1}
     d2 = std::max(d2, (x[a] - x_build_[a]).squaredNorm());
+    // NaN-propagating: a non-finite drift must reach check_runaway.
+    const double step2 = (dt * v[a]).squaredNorm();
+    s2 = step2 > s2 || std::isnan(step2) ? step2 : s2;
   }
   max_disp2_ = d2;
   time_ += dt;
   ++step_count_;
   ++steps_since_reorder_;
+  check_runaway(dt, s2);
   const double rate_old = viscous_power_;
   update_neighbour_list(false);
   (this->*compute_)();
@@ -627,6 +631,38 @@ void FluidSolver<dim>::check_finite() const
                                      "(rho = {:.4e} kg/m^3, p = {:.4e} Pa) at x = ({})",
                                      step_count_, time_, id[a], what, rho[a], pressure[a],
                                      fmt::join(x[a].data(), x[a].data() + dim, ", ")));
+}
+
+template <int dim>
+void FluidSolver<dim>::check_runaway(double dt, double max_step2) const
+{
+  // Eq. (13) keeps dt c0 <= alpha h and Eq. (35) assumes |v| <= M c0 with M ~ 0.1, so a drift of
+  // one kernel support 2h in one step is a flow at 2 c0 / alpha or faster: the weakly compressible
+  // model has broken down, and the neighbour search would next fail on the escaped particle.
+  const double support = 2.0 * h0_;
+  if (max_step2 <= support * support) return;
+  std::size_t worst = 0;
+  double worst2 = -1.0;
+  for (std::size_t a = 0; a < n_fluid_; ++a) {
+    const double s2 = (dt * v[a]).squaredNorm();
+    if (!std::isfinite(s2) || !std::isfinite(x[a].squaredNorm())) {
+      worst = a;
+      worst2 = std::numeric_limits<double>::infinity();
+      break;
+    }
+    if (s2 > worst2) worst2 = s2, worst = a;
+  }
+  const std::size_t a = worst;
+  if (!std::isfinite(worst2))
+    throw InstabilityError(fmt::format("unstable at step {} (t = {:.6e} s): fluid particle {} has a non-finite "
+                                       "velocity or position (v = ({}), x = ({}))",
+                                       step_count_, time_, id[a], fmt::join(v[a].data(), v[a].data() + dim, ", "),
+                                       fmt::join(x[a].data(), x[a].data() + dim, ", ")));
+  throw InstabilityError(fmt::format("unstable at step {} (t = {:.6e} s): fluid particle {} moved {:.3e} m in one step, "
+                                     "more than the kernel support 2h = {:.3e} m (speed |v| = {:.3e} m/s against the "
+                                     "sound speed c0 = {:.4g} m/s) at x = ({})",
+                                     step_count_, time_, id[a], std::sqrt(worst2), support, v[a].norm(),
+                                     eos_.sound_speed(), fmt::join(x[a].data(), x[a].data() + dim, ", ")));
 }
 
 template <int dim>

@@ -157,6 +157,9 @@ class FluidSolver {
   void update_neighbour_list(bool force);
   void reorder();
   void check_finite() const;
+  /// A runaway before the neighbour search sees it (issue 15 item 6): throws InstabilityError when a
+  /// fluid particle's last drift `dt v` is non-finite or longer than the kernel support 2h.
+  void check_runaway(double dt, double max_step2) const;
 
   const Scene& scene_;
   materials::Tait eos_;

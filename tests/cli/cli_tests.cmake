@@ -109,3 +109,60 @@ set_tests_properties(cli.converge_first_run PROPERTIES FIXTURES_SETUP converge_s
 set_tests_properties(cli.converge_reuses_matching_level PROPERTIES FIXTURES_REQUIRED converge_study)
 set_tests_properties(cli.converge_reruns_changed_case PROPERTIES FIXTURES_REQUIRED converge_study
                      DEPENDS cli.converge_reuses_matching_level)
+
+# Exit-3 paths (issue 15 item 6), each provoked by a small valid case whose explicit step is unstable
+# (tests/cli/unstable_cases/, the reason in each file), with its only output at the end so that the
+# energy check cannot stop the run first: the message names step, time, particle / element and
+# quantity.
+set(UNSTABLE ${CMAKE_CURRENT_SOURCE_DIR}/cli/unstable_cases)
+sphfem_cli_test(j2_inversion_exit_code 3
+                "unstable at step [0-9]+ \\(t = [0-9.e+-]+ s\\): particle [0-9]+ has det F <= 0 \\(det F = -?[0-9.e+-]+\\) at X = "
+                run ${UNSTABLE}/j2_inversion.toml --out j2_inversion)
+if(SPHFEM_WITH_FLUIDS)
+  sphfem_cli_test(fluid_runaway_exit_code 3
+                  "unstable at step [0-9]+ \\(t = [0-9.e+-]+ s\\): fluid particle [0-9]+ (moved [0-9.e+-]+ m in one step, more than the kernel support|has a non-finite)"
+                  run ${UNSTABLE}/fluid_runaway.toml --out fluid_runaway)
+endif()
+if(SPHFEM_HAVE_DEALII)
+  sphfem_cli_test(fem_inverted_element_exit_code 3
+                  "unstable at step [0-9]+ \\(t = [0-9.e+-]+ s\\): element [0-9]+ has det F <= 0 \\(min det F_q = -?[0-9.e+-]+\\) at reference centroid"
+                  run ${UNSTABLE}/fem_inverted_element.toml --solver fem --out fem_inverted)
+endif()
+
+# Numeric options say what they expect (issue 15 item 6): CLI11's PositiveNumber answered
+# "Value 0 not in range 0.000000 to 1797693134862315708...".
+sphfem_cli_test(threads_zero 2 "--threads: expected a positive integer \\(1, 2, \\.\\.\\.\\), found 0" run ${OC} --threads 0)
+sphfem_cli_test(threads_fraction 2 "--threads: expected a positive integer \\(1, 2, \\.\\.\\.\\), found 1\\.5|--threads.*1\\.5" run ${OC} --threads 1.5)
+sphfem_cli_test(max_steps_negative 2 "--max-steps: expected a non-negative integer \\(0, 1, \\.\\.\\.\\), found -1" run ${OC} --max-steps -1)
+sphfem_cli_test(converge_threads_zero 2 "--threads: expected a positive integer" converge ${OC} --threads 0)
+sphfem_cli_test(converge_times_nan 2 "--times: expected a finite time >= 0 \\[s\\], found nan" converge ${OC} --times nan)
+sphfem_cli_test(bench_threads_zero 2 "--threads: expected a positive integer \\(1, 2, \\.\\.\\.\\), found 0" bench --threads 1,0)
+sphfem_cli_test(bench_spacing_negative 2 "--spacings: expected a finite length > 0 \\[m\\], found -0\\.1" bench --spacings 0.1,-0.1)
+sphfem_cli_test(bench_repeat_zero 2 "--repeat: expected a positive integer" bench --repeat 0)
+sphfem_cli_test(compare_times_negative 2 "--times: expected a finite time >= 0 \\[s\\], found -1" compare . --times -1)
+sphfem_cli_test(diff_show_negative 2 "--show: expected a non-negative integer" diff . . --show -2)
+
+# Memory preflight (issue 15 item 3, cases/memory_estimate.h): a spacing that would not fit the
+# machine is refused before anything is allocated, naming the key, the estimate and what is
+# available (it ended in std::bad_alloc, exit 1); describe prints the estimate.
+sphfem_cli_test(memory_preflight_refuses 2
+                "key 'discretisation\\.spacing' = 1e-05 m: the SPH run needs an estimated [0-9.]+ [kMGTPE]?B: [0-9]+ nodes x \\(1302 B \\+ 32\\.5 neighbours x 8\\.1 B\\) \\+ 160 MB fixed, more than the [0-9.]+ [kMGTPE]?B available \\((MemAvailable|cgroup)"
+                run ${OC} --set discretisation.spacing=1e-5)
+sphfem_cli_test(memory_preflight_refuses_fem 2 "the FE run needs an estimated .* available"
+                run ${OC} --solver fem --set discretisation.spacing=1e-5)
+sphfem_cli_test(converge_memory_preflight 2 "key 'discretisation\\.spacing' = 1\\.25e-05 m: the SPH run needs an estimated"
+                converge ${OC} --levels 4 --set discretisation.spacing=1e-4 --out converge_preflight)
+sphfem_cli_test(describe_memory_estimate 0 "# memory \\(sph\\): estimated [0-9.]+ [kMG]B: 2394 nodes x \\(1302 B \\+ 32\\.5 neighbours x 8\\.1 B\\) \\+ 160 MB fixed; available"
+                describe ${OC})
+if(SPHFEM_WITH_FLUIDS)
+  sphfem_cli_test(memory_preflight_refuses_fluid 2 "the fluid run needs an estimated .* particles x"
+                  run ${FLUIDS}/dam_break_cylinder/case.toml --set discretisation.spacing=1e-5)
+endif()
+
+# Momentum in the run summary (issue 15 item 6): a body with supports prints the support reaction
+# impulse (momentum is not conserved), a free body its momentum drift.
+sphfem_cli_test(summary_support_reaction_impulse 0
+                "sph: completed.*support reaction impulse \\|p\\(t\\) - p\\(0\\) - M g t\\| = [0-9.e+-]+ N s \\(fixed nodes base; momentum is not conserved\\)"
+                run ${OC} --max-steps 20 --out summary_supported)
+sphfem_cli_test(summary_free_body_drift 0 "sph: completed.*momentum drift [0-9.e+-]+, angular momentum drift"
+                run ${OC} --max-steps 20 "--set" "boundary.fixed=[]" --out summary_free)

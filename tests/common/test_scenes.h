@@ -1,4 +1,5 @@
-// Helpers for tests: scenes from TOML text, reading history.csv.
+// Helpers for tests: scenes from TOML text, reading history.csv (through compare's reader, the one
+// CSV reader of the C++ code: compare/history_table.h).
 #pragma once
 
 #include <fstream>
@@ -7,6 +8,7 @@
 #include <vector>
 
 #include "cases/scene.h"
+#include "compare/history_table.h"
 
 namespace sphfem::test_support {
 
@@ -30,37 +32,8 @@ inline std::string elastic_box_toml(int dim, double spacing, const std::string& 
   return os.str();
 }
 
-struct Csv {
-  std::vector<std::string> columns;
-  std::vector<std::vector<double>> rows;
-  std::vector<double> column(const std::string& name) const
-  {
-    std::vector<double> out;
-    for (std::size_t c = 0; c < columns.size(); ++c)
-      if (columns[c] == name) {
-        for (const auto& r : rows) out.push_back(r[c]);
-        return out;
-      }
-    throw std::runtime_error("no column " + name);
-  }
-};
-
-inline Csv read_csv(const std::string& path)
-{
-  Csv csv;
-  std::ifstream is(path);
-  if (!is) throw std::runtime_error("cannot open " + path);
-  std::string line;
-  std::getline(is, line);
-  std::stringstream hs(line);
-  for (std::string c; std::getline(hs, c, ',');) csv.columns.push_back(c);
-  while (std::getline(is, line)) {
-    std::stringstream ls(line);
-    std::vector<double> row;
-    for (std::string c; std::getline(ls, c, ',');) row.push_back(std::stod(c));
-    csv.rows.push_back(row);
-  }
-  return csv;
-}
+/// A CSV file whose first line names the columns (history.csv): columns, rows, column(name).
+/// Throws compare::CompareError naming the file, the line or the missing column.
+inline compare::HistoryTable read_csv(const std::string& path) { return compare::read_history(path); }
 
 }  // namespace sphfem::test_support

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cases/scene.h"
+#include "compare/history_table.h"
 #include "sph/fluid/fluid_solver.h"
 
 using namespace sphfem;
@@ -102,39 +103,18 @@ TEST(FluidHeavy, DamBreak2DAgainstMartinMoyce)
   // RMS of Z/a against the experiment over the points before the wall impact (Z/a < 4), the SPH
   // front interpolated at the experimental times T = t sqrt(2 g / a).
   const double a = j["analysis"]["column_width_m"], g = j["analysis"]["gravity_m_s2"];
-  std::ifstream h("heavy_db2/sph/history.csv");
-  std::string line;
-  std::getline(h, line);
+  const compare::HistoryTable h = compare::read_history("heavy_db2/sph/history.csv");
   std::vector<double> T, Z;
-  int col = -1, k = 0;
-  {
-    std::stringstream ss(line);
-    std::string c;
-    while (std::getline(ss, c, ',')) {
-      if (c == "surge_front_m") col = k;
-      ++k;
-    }
-  }
-  ASSERT_GE(col, 0);
-  while (std::getline(h, line)) {
-    std::stringstream ss(line);
-    std::string c;
-    std::vector<double> row;
-    while (std::getline(ss, c, ',')) row.push_back(std::stod(c));
-    T.push_back(row[0] * std::sqrt(2.0 * g / a));
-    Z.push_back(row[col] / a);
-  }
-  std::ifstream ref(std::string(SPHFEM_SOURCE_DIR) + "/cases/dam_break_2d/martin_moyce_1952.csv");
+  for (double t : h.column("time_s")) T.push_back(t * std::sqrt(2.0 * g / a));
+  for (double z : h.column("surge_front_m")) Z.push_back(z / a);
+  // The experiment's table: '#' comment lines, then series_a_inch,T,Z_over_a.
+  const compare::HistoryTable ref =
+      compare::read_history(std::string(SPHFEM_SOURCE_DIR) + "/cases/dam_break_2d/martin_moyce_1952.csv");
+  const std::vector<double> Te = ref.column("T"), Ze = ref.column("Z_over_a");
   double sum2 = 0.0;
   int n = 0;
-  while (std::getline(ref, line)) {
-    if (line.empty() || line[0] == '#' || line[0] == 's') continue;
-    std::stringstream ss(line);
-    std::string s1, s2, s3;
-    std::getline(ss, s1, ',');
-    std::getline(ss, s2, ',');
-    std::getline(ss, s3, ',');
-    const double te = std::stod(s2), ze = std::stod(s3);
+  for (std::size_t r = 0; r < Te.size(); ++r) {
+    const double te = Te[r], ze = Ze[r];
     if (ze >= 4.0 || te > T.back()) continue;
     std::size_t i = 1;
     while (i + 1 < T.size() && T[i] < te) ++i;

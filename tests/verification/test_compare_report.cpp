@@ -185,3 +185,65 @@ TEST(CompareReport, SyntheticMetricsNumbersAppearInTheTablesAndFollowTheInput)
   EXPECT_EQ(changed.find("<td>0.02718</td>"), std::string::npos);
   EXPECT_NE(changed.find("2 checks, <b>0 failed</b>"), std::string::npos);
 }
+
+// The report escapes every cell it writes (issue 15 item 7): a solid run directory whose name (the
+// case name of the page), machine and metric hold <, & and > gives a page whose tags balance (the
+// names appear escaped, never as markup). Well-formed = every non-void element opened is closed in
+// order (Python's html.parser, an independent reading of the page).
+TEST(CompareReport, CaseNameWithMarkupCharactersIsEscapedAndThePageStaysWellFormed)
+{
+  if (!have_matplotlib()) GTEST_SKIP() << kPython << " has no matplotlib/numpy";
+  const fs::path dir = fs::temp_directory_path() / "sphfem_test_report_escape";
+  fs::remove_all(dir);
+  const std::string name = "cyl <b>&amp; x <&>";  // no '/': a directory name
+  const fs::path run = dir / "outputs" / name;
+  write_file(run / "summary.json",
+             R"({"sph": {"status": "completed <i>", "spacing_m": 0.08, "n_nodes": 2394, "wall_s": 1.5, "threads": 1,
+                         "machine": "m<&>achine"}})");
+  // The columns of a solid history.csv (io/solid_recorder.cpp) that the conservation figure reads.
+  write_file(run / "sph" / "history.csv",
+             "time_s,kinetic_J,strain_J,plastic_dissipation_J,gravity_potential_J,total_J,momentum_x_kg_m_s,"
+             "momentum_y_kg_m_s,momentum_z_kg_m_s,angular_momentum_x_kg_m2_s,angular_momentum_y_kg_m2_s,"
+             "angular_momentum_z_kg_m2_s,tip_displacement_x_m,tip_displacement_y_m,tip_displacement_z_m\n"
+             "0,1,0,0,0,1,1,0,0,0,0,1,0,0,0\n0.01,0.5,0.5,0,0,1,0.5,0,0,0,0,0.5,0.01,0,0\n");
+  write_file(run / "metrics.json",
+             R"({"checks": [{"metric": "metric<&>", "value": 0.5, "max": 1.0, "status": "pass", "source": "s<&>"}]})");
+  ASSERT_EQ(sh(fmt::format("{} {}/reports/make_report.py --outputs {} --out {} > {}/log 2>&1", kPython,
+                           SPHFEM_SOURCE_DIR, (dir / "outputs").string(), (dir / "out").string(), dir.string())),
+            0)
+      << slurp((dir / "log").string());
+  const std::string page = slurp((dir / "out" / "index.html").string());
+  EXPECT_EQ(page.find("<b>&amp; x"), std::string::npos);  // the name never as markup
+  EXPECT_NE(page.find("cyl &lt;b&gt;&amp;amp; x &lt;&amp;&gt;"), std::string::npos);
+  EXPECT_NE(page.find("m&lt;&amp;&gt;achine"), std::string::npos);
+  EXPECT_NE(page.find("metric&lt;&amp;&gt;"), std::string::npos);
+  EXPECT_EQ(page.find("completed <i>"), std::string::npos);
+  const std::string checker = R"(
+import sys
+from html.parser import HTMLParser
+VOID = {"meta", "img", "br", "hr", "link", "input"}
+class P(HTMLParser):
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.stack, self.bad = [], []
+    def handle_starttag(self, tag, attrs):
+        if tag not in VOID:
+            self.stack.append(tag)
+    def handle_endtag(self, tag):
+        if not self.stack or self.stack[-1] != tag:
+            self.bad.append((tag, list(self.stack)))
+        else:
+            self.stack.pop()
+p = P()
+p.feed(open(sys.argv[1]).read())
+p.close()
+if p.bad or p.stack:
+    print("unbalanced:", p.bad[:5], "left open:", p.stack)
+    sys.exit(1)
+)";
+  write_file(dir / "check_html.py", checker);
+  EXPECT_EQ(sh(fmt::format("{} {} {} > {}/check.log 2>&1", kPython, (dir / "check_html.py").string(),
+                           (dir / "out" / "index.html").string(), dir.string())),
+            0)
+      << slurp((dir / "check.log").string());
+}
