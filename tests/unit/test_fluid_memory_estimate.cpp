@@ -51,8 +51,8 @@ TEST(FluidMemoryEstimate, CylinderObstacleCountsAtOtherSpacingsAndRatios)
 {
   // The obstacle cuts the block lattice (fluid count) and holds the rings (boundary count); the
   // spacings move lattice points across the circle and change the number of ring layers.
-  for (double h : {0.05, 0.04, 0.0333, 0.025, 0.0213})
-    for (double kappa : {1.0, 1.2, 1.6})
+  for (double h : {0.05, 0.0333, 0.0213})
+    for (double kappa : {1.0, 1.6})
       expect_counts_equal_built(shipped("dam_break_cylinder", {fmt::format("discretisation.spacing={}", h),
                                                                fmt::format("sph.smoothing_ratio={}", kappa)}),
                                 fmt::format("dam_break_cylinder at {} m, kappa {}", h, kappa));

@@ -87,7 +87,7 @@ TEST(MemoryEstimate, RefusesACaseThatDoesNotFitNamingSpacingEstimateAndAvailable
     const std::string m = err.what();
     EXPECT_NE(m.find("key 'discretisation.spacing' = 1e-05 m"), std::string::npos) << m;
     EXPECT_NE(m.find(format_bytes(e.bytes)), std::string::npos) << m;
-    EXPECT_NE(m.find("24.0 GB available (test)"), std::string::npos) << m;
+    EXPECT_NE(m.find("24 GB available (test)"), std::string::npos) << m;
   }
   // The shipped resolution fits in 1 GB.
   a.bytes = 1e9;
@@ -105,7 +105,7 @@ TEST(MemoryEstimate, AvailableIsReadFromThisMachine)
 
 // Within 30 % (the brief of issue 15) of the measured peak resident set: the estimate's fixed part
 // and per-node figures were measured on other sizes (memory_estimate.cpp), so this is a check of
-// the model at a size it was not fitted to (0.03 m: 38k nodes, a third of the peak per node).
+// the model at a size it was not fitted to (0.03 m: 44581 nodes, 30 % of the peak per node).
 TEST(MemoryEstimate, SphSolidWithin30PercentOfPeakRssAtSpacing003)
 {
   const std::string sets = "--set discretisation.spacing=0.03 --set output.vtu=true";
