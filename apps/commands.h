@@ -20,5 +20,7 @@ void add_bench_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_converge_command(CLI::App& app);
 void add_diff_command(CLI::App& app);
+void add_validate_command(CLI::App& app);
+void add_report_command(CLI::App& app);
 
 }  // namespace sphfem::app

@@ -18,6 +18,8 @@ int main(int argc, char** argv)
   app::add_compare_command(app);
   app::add_converge_command(app);
   app::add_diff_command(app);
+  app::add_validate_command(app);
+  app::add_report_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

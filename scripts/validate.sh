@@ -1,24 +1,55 @@
 #!/usr/bin/env bash
 # The main job: run the default validation cases (reusing finished runs unless --force) and
 # regenerate reports/out/index.html from their JSON/CSV outputs.
-#   scripts/validate.sh [--force]
+#   scripts/validate.sh [--force] [--cases NAME[,NAME...]]
 #   BUILD=dir (default build), OUTPUTS=dir (default outputs), REPORT_OUT=dir (default reports/out)
+# `sphfem validate` (apps/cmd_validate.cpp) runs this script from an install: it sets SPHFEM_BIN
+# (itself), SPHFEM_DATA_DIR (<prefix>/share/sphfem, apps/install_paths.h) and SPHFEM_PYTHON, and
+# the script then works in the caller's directory instead of the source tree.
 # Steps: the cases with both solvers (fem when this build has deal.II), `sphfem compare` on each,
-# the convergence studies, then reports/make_report.py. Every run made here gets a
+# the convergence studies, then reports/make_report.py. --cases runs only the named shipped cases
+# (both solvers where both run, compare for solids), external result sets (outputs/external/,
+# docs/outputs.md) and the report, without the studies. Every run made here gets a
 # <run>/<solver>/provenance.json with the source commit, for the report.
 set -euo pipefail
-cd "$(dirname "$0")/.."
 FORCE=0
-[ "${1:-}" = "--force" ] && FORCE=1
+ONLY=""
+while [ $# -gt 0 ]; do
+  case $1 in
+    --force) FORCE=1 ;;
+    --cases) ONLY=${2:?--cases needs a comma-separated list of case names}; shift ;;
+    --cases=*) ONLY=${1#--cases=} ;;
+    *) echo "validate: unknown option $1 (expected --force, --cases NAME[,NAME...])" >&2; exit 2 ;;
+  esac
+  shift
+done
+if [ -n "${SPHFEM_BIN:-}" ]; then
+  BIN=$SPHFEM_BIN
+  DATA=${SPHFEM_DATA_DIR:?SPHFEM_DATA_DIR must be set with SPHFEM_BIN}
+else
+  cd "$(dirname "$0")/.."
+  BUILD=${BUILD:-build}
+  BIN=$BUILD/bin/sphfem
+  DATA=.
+fi
 BUILD=${BUILD:-build}
-BIN=$BUILD/bin/sphfem
+CASES=$DATA/cases
 OUT=${OUTPUTS:-outputs}
 REPORT_OUT=${REPORT_OUT:-reports/out}
 mkdir -p "$OUT"
 [ -x "$BIN" ] || { echo "validate: $BIN not found (build first: make build)" >&2; exit 1; }
+if [ -n "$ONLY" ]; then
+  for name in ${ONLY//,/ }; do
+    [ -f "$CASES/$name/case.toml" ] || { echo "validate: --cases $name: no $CASES/$name/case.toml (expected one of: $(ls "$CASES" | tr '\n' ' '))" >&2; exit 2; }
+  done
+fi
 
-COMMIT=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
-if [ -n "$(git status --porcelain --untracked-files=no 2>/dev/null)" ]; then COMMIT="$COMMIT+dirty"; fi
+if [ "$DATA" = . ]; then
+  COMMIT=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)
+  if [ -n "$(git status --porcelain --untracked-files=no 2>/dev/null)" ]; then COMMIT="$COMMIT+dirty"; fi
+else
+  COMMIT="installed ($BIN; build commit in summary.json)"
+fi
 
 # stamp DIR SOLVER: provenance of a run made by this script (kept when the run is reused).
 stamp() {
@@ -34,7 +65,7 @@ fem_available() {
   if [ -z "$FEM" ]; then
     local probe
     probe=$(mktemp -d)
-    if "$BIN" run cases/oscillating_cylinder/case.toml --solver fem --max-steps 0 --quiet --out "$probe" \
+    if "$BIN" run "$CASES/oscillating_cylinder/case.toml" --solver fem --max-steps 0 --quiet --out "$probe" \
          --set discretisation.spacing=0.32 >"$probe/log" 2>&1; then
       FEM=yes
     else
@@ -45,6 +76,17 @@ fem_available() {
   fi
   [ "$FEM" = yes ]
 }
+
+# Does this sphfem have the fluid solver? (Asked of the binary: an install has no CMake cache.)
+fluids_available() {
+  local probe rc=0
+  probe=$(mktemp -d)
+  "$BIN" run "$CASES/hydrostatic_column/case.toml" --max-steps 0 --quiet --out "$probe" >"$probe/log" 2>&1 || rc=$?
+  rm -rf "$probe"
+  [ "$rc" = 0 ]
+}
+
+is_fluid() { grep -q '^physics = "fluid"' "$CASES/$1/case.toml"; }
 
 run_case() {  # run_case NAME SOLVER [--set ...]
   local name=$1 solver=$2; shift 2
@@ -57,7 +99,7 @@ run_case() {  # run_case NAME SOLVER [--set ...]
     echo "validate: $name ($solver) already done, reusing $dir"
     return
   fi
-  "$BIN" run "cases/$name/case.toml" --solver "$solver" --out "$dir" "$@"
+  "$BIN" run "$CASES/$name/case.toml" --solver "$solver" --out "$dir" "$@"
   stamp "$dir" "$solver"
 }
 
@@ -73,7 +115,7 @@ converge_case() {  # converge_case NAME LEVELS COARSEST_SPACING [--set ...]: sph
   if fem_available; then solver=both; fi
   local force=()
   [ "$FORCE" = 1 ] && force=(--force)
-  "$BIN" converge "cases/$name/case.toml" --levels "$levels" --solver "$solver" --out "$dir" \
+  "$BIN" converge "$CASES/$name/case.toml" --levels "$levels" --solver "$solver" --out "$dir" \
     --set "discretisation.spacing=$h0" "$@" "${force[@]}"
   for level in "$dir"/level_*; do
     for s in sph fem; do
@@ -82,6 +124,27 @@ converge_case() {  # converge_case NAME LEVELS COARSEST_SPACING [--set ...]: sph
   done
 }
 
+find_python() {
+  PY=${SPHFEM_PYTHON:-$(grep -E '^SPHFEM_PYTHON:FILEPATH=' "$BUILD/CMakeCache.txt" 2>/dev/null | cut -d= -f2 || true)}
+  if [ -z "$PY" ]; then
+    echo "validate: no python3 with matplotlib and numpy (apt-get install python3-matplotlib python3-numpy)" >&2
+    exit 1
+  fi
+}
+
+if [ -n "$ONLY" ]; then  # --cases: the named cases, their comparison and the report, no studies
+  for name in ${ONLY//,/ }; do
+    run_case "$name" sph
+    if ! is_fluid "$name"; then
+      run_case "$name" fem
+      compare_case "$name"
+    fi
+  done
+  find_python
+  "$PY" "$DATA/reports/make_report.py" --outputs "$OUT" --out "$REPORT_OUT"
+  exit 0
+fi
+
 run_case oscillating_cylinder sph
 run_case taylor_bar sph
 # The FE reference exists only in builds that found deal.II.
@@ -89,7 +152,7 @@ run_case taylor_bar fem
 run_case oscillating_cylinder fem
 # Fluids (issue 6): the 2-D dam break against Martin & Moyce and the 3-D dam break past a cylinder
 # at its default resolution (a few minutes on 2 cores; figures from reports/fluids.py).
-if grep -q '^SPHFEM_WITH_FLUIDS:BOOL=ON' "$BUILD/CMakeCache.txt" 2>/dev/null; then
+if fluids_available; then
   run_case dam_break_2d sph
   run_case dam_break_cylinder sph
   # The analytic checks of the fluid report section (under a minute together on 1 core).
@@ -111,7 +174,12 @@ converge_case oscillating_cylinder 3 0.16
 converge_case taylor_bar 2 0.00128
 
 # Stability stress tests (issue 7): Courant limits, long run, tension, jitter, hourglass (reused unless --force).
-BUILD=$BUILD bash scripts/stability.sh $([ "$FORCE" = 1 ] && echo --force) || echo "validate: stability studies failed (see above)"
+# They are test executables of a build tree, which an install does not have.
+if [ "$DATA" = . ]; then
+  BUILD=$BUILD bash "$DATA/scripts/stability.sh" $([ "$FORCE" = 1 ] && echo --force) || echo "validate: stability studies failed (see above)"
+else
+  echo "validate: stability studies not run (they are test executables of a build tree: make validate)"
+fi
 
 # Run time and memory of the three solvers at two sizes, 1 and 2 threads (issue 7; about a minute;
 # reused unless --force): the report's performance figure.
@@ -119,21 +187,17 @@ if [ "$FORCE" = 1 ] || [ ! -f "$OUT/bench/bench.json" ]; then
   "$BIN" bench --out "$OUT/bench" || echo "validate: sphfem bench failed (see above)"
 fi
 
-PY=$(grep -E '^SPHFEM_PYTHON:FILEPATH=' "$BUILD/CMakeCache.txt" | cut -d= -f2 || true)
-if [ -z "$PY" ]; then
-  echo "validate: no python3 with matplotlib and numpy (apt-get install python3-matplotlib python3-numpy)" >&2
-  exit 1
-fi
+find_python
 # Manufactured solutions (issue 12): TL-SPH space studies (box with the prescribed layer, layer 2h,
 # a free face with the exact traction, the cylinder node set; 4 spacings each) and the temporal study
 # -> $OUT/mms/sph_mms.json (about 10 CPU-minutes; finished levels reused unless --force).
-"$PY" scripts/mms_study.py --bin "$BIN" --out "$OUT/mms" $([ "$FORCE" = 1 ] && echo --force) \
+"$PY" "$DATA/scripts/mms_study.py" --bin "$BIN" --out "$OUT/mms" $([ "$FORCE" = 1 ] && echo --force) \
   || echo "validate: MMS study failed (see above)"
 # The FE reference's MMS studies (box, free top, cylinder, full integration, J2 elastic branch, time;
 # about 15 CPU-minutes) -> $OUT/mms/fem_mms.json, reused unless --force (tests/heavy/fem_mms_convergence_test.cpp).
-if [ -x "$BUILD/bin/heavy_tests" ] && { [ "$FORCE" = 1 ] || [ ! -f "$OUT/mms/fem_mms.json" ]; }; then
+if [ "$DATA" = . ] && [ -x "$BUILD/bin/heavy_tests" ] && { [ "$FORCE" = 1 ] || [ ! -f "$OUT/mms/fem_mms.json" ]; }; then
   MMS_OUT=$(mkdir -p "$OUT/mms" && cd "$OUT/mms" && pwd)
   (cd "$BUILD/tests" && SPHFEM_MMS_OUT="$MMS_OUT" OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} \
      ../bin/heavy_tests --gtest_filter='FemMmsConvergence.*') || echo "validate: FE MMS study failed (see above)"
 fi
-"$PY" reports/make_report.py --outputs "$OUT" --out "$REPORT_OUT"
+"$PY" "$DATA/reports/make_report.py" --outputs "$OUT" --out "$REPORT_OUT"

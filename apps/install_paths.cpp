@@ -1,0 +1,92 @@
+#include "apps/install_paths.h"
+
+#include <cstdlib>
+
+#include <fmt/format.h>
+
+#include "cases/case_reader.h"
+
+// Set by apps/CMakeLists.txt from GNUInstallDirs (relative to the prefix) and the source tree.
+#ifndef SPHFEM_INSTALL_BINDIR
+#define SPHFEM_INSTALL_BINDIR "bin"
+#endif
+#ifndef SPHFEM_INSTALL_DATADIR
+#define SPHFEM_INSTALL_DATADIR "share/sphfem"
+#endif
+#ifndef SPHFEM_INSTALL_PLUGINDIR
+#define SPHFEM_INSTALL_PLUGINDIR "lib/sphfem"
+#endif
+
+namespace sphfem::app {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool has_cases(const fs::path& d)
+{
+  std::error_code ec;
+  return fs::is_directory(d / "cases", ec);
+}
+
+/// <prefix> of an install: the executable's directory with SPHFEM_INSTALL_BINDIR's components removed.
+fs::path install_prefix()
+{
+  fs::path dir = executable_path().parent_path();
+  for (const auto& part : fs::path(SPHFEM_INSTALL_BINDIR)) {
+    (void)part;
+    dir = dir.parent_path();
+  }
+  return dir;
+}
+
+}  // namespace
+
+fs::path executable_path()
+{
+  std::error_code ec;
+  const fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot resolve /proc/self/exe: " + ec.message());
+  return p;
+}
+
+fs::path data_dir()
+{
+  if (const char* env = std::getenv("SPHFEM_DATA_DIR"); env && *env) {
+    if (!has_cases(env))
+      throw CaseError(fmt::format("SPHFEM_DATA_DIR={}: expected a directory holding cases/, reports/ and scripts/ "
+                                  "(an install's <prefix>/{})",
+                                  env, SPHFEM_INSTALL_DATADIR));
+    return fs::path(env);
+  }
+  std::vector<fs::path> tried{install_prefix() / SPHFEM_INSTALL_DATADIR};
+#ifdef SPHFEM_SOURCE_DIR
+  tried.emplace_back(SPHFEM_SOURCE_DIR);
+#endif
+  for (const auto& d : tried)
+    if (has_cases(d)) return d.lexically_normal();
+  std::string list;
+  for (const auto& d : tried) list += "\n  " + d.string();
+  throw CaseError("no sphfem data directory (cases/, reports/, scripts/) found; tried:" + list +
+                  "\nset SPHFEM_DATA_DIR to <prefix>/" SPHFEM_INSTALL_DATADIR " of an install");
+}
+
+std::vector<fs::path> plugin_dirs()
+{
+  std::vector<fs::path> dirs;
+  if (const char* env = std::getenv("SPHFEM_PLUGIN_DIR"); env && *env) dirs.emplace_back(env);
+  dirs.push_back(executable_path().parent_path());
+  dirs.push_back(install_prefix() / SPHFEM_INSTALL_PLUGINDIR);
+  return dirs;
+}
+
+std::string python_interpreter()
+{
+  if (const char* env = std::getenv("SPHFEM_PYTHON"); env && *env) return env;
+#ifdef SPHFEM_CONFIGURED_PYTHON
+  if (fs::exists(SPHFEM_CONFIGURED_PYTHON)) return SPHFEM_CONFIGURED_PYTHON;
+#endif
+  return "/usr/bin/python3";
+}
+
+}  // namespace sphfem::app

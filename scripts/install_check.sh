@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# CI step of issue 16 item 3: install a build into a fresh temporary prefix and run one shipped case
+# and the report from there, in a directory outside the source tree, with nothing of the source tree
+# on the way (the run must resolve its case from <prefix>/share/sphfem, apps/install_paths.h).
+#   scripts/install_check.sh [--package]      BUILD=dir (default build)
+#   --package  also build the Debian package from a SPHFEM_NATIVE=OFF build tree (BUILD_DEB, default
+#              build-deb; the sphfem target only), print its Depends, unpack it and run the same
+#              check from the unpacked /usr
+# Exit 0 when every check holds; the failing check is named otherwise.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SRC=$(pwd)
+BUILD=${BUILD:-build}
+BUILD_DEB=${BUILD_DEB:-build-deb}
+PACKAGE=0
+[ "${1:-}" = "--package" ] && PACKAGE=1
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+fail() { echo "install_check: FAIL: $*" >&2; exit 1; }
+
+# check PREFIX LABEL: run the case and the report of the install under PREFIX.
+check() {
+  local prefix=$1 label=$2 run="$WORK/run-$2"
+  mkdir -p "$run"
+  [ -x "$prefix/bin/sphfem" ] || fail "$label: no $prefix/bin/sphfem"
+  for f in share/sphfem/cases/taylor_bar/case.toml share/sphfem/reports/make_report.py \
+           share/sphfem/scripts/validate.sh share/doc/sphfem/README.md share/doc/sphfem/outputs.md; do
+    [ -f "$prefix/$f" ] || fail "$label: $prefix/$f not installed"
+  done
+  # The smallest shipped case (2500 particles, 200 steps; seconds) through `sphfem validate`, then
+  # `sphfem report` again on the same outputs, both from $run.
+  (cd "$run" && env -u SPHFEM_DATA_DIR OMP_NUM_THREADS=1 "$prefix/bin/sphfem" validate --cases taylor_green) \
+    || fail "$label: sphfem validate --cases taylor_green"
+  grep -q "^# Resolved from $prefix/share/sphfem/cases/taylor_green/case.toml" "$run/outputs/taylor_green/case.resolved.toml" \
+    || fail "$label: the run did not read its case from $prefix/share/sphfem ($(head -1 "$run/outputs/taylor_green/case.resolved.toml"))"
+  rm -rf "$run/reports"
+  (cd "$run" && "$prefix/bin/sphfem" report) || fail "$label: sphfem report"
+  grep -q "taylor_green" "$run/reports/out/index.html" || fail "$label: the report does not show taylor_green"
+  # A data directory without cases/ is refused with exit 2 and the expected layout.
+  local rc=0
+  (cd "$run" && SPHFEM_DATA_DIR="$run" "$prefix/bin/sphfem" report >/dev/null 2>"$run/err") || rc=$?
+  [ "$rc" = 2 ] && grep -q "expected a directory holding cases/" "$run/err" \
+    || fail "$label: SPHFEM_DATA_DIR without cases/ gave exit $rc: $(cat "$run/err")"
+  echo "install_check: $label: validate and report from $prefix: ok"
+}
+
+start=$(date +%s)
+cmake --install "$BUILD" --prefix "$WORK/prefix" >/dev/null
+check "$WORK/prefix" install
+
+if [ "$PACKAGE" = 1 ]; then
+  cmake -S "$SRC" -B "$BUILD_DEB" -DCMAKE_BUILD_TYPE=Release -DSPHFEM_NATIVE=OFF -DSPHFEM_BUILD_TESTS=OFF \
+    -DSPHFEM_BUILD_BENCH=OFF >/dev/null
+  cmake --build "$BUILD_DEB" -j "${JOBS:-2}" --target sphfem >/dev/null
+  (cd "$BUILD_DEB" && cpack -G DEB >/dev/null)
+  deb=$(ls -t "$BUILD_DEB"/sphfem_*.deb | head -1)
+  echo "install_check: $deb"
+  dpkg-deb -f "$deb" Package Version Architecture Depends
+  dpkg-deb -f "$deb" Depends | grep -q python3-matplotlib || fail "package Depends lacks python3-matplotlib"
+  dpkg-deb -f "$deb" Depends | grep -q python3-numpy || fail "package Depends lacks python3-numpy"
+  if grep -q -- "-march=native" "$BUILD_DEB/compile_commands.json"; then fail "$BUILD_DEB compiled with -march=native"; fi
+  dpkg-deb -x "$deb" "$WORK/deb"
+  check "$WORK/deb/usr" package
+fi
+echo "install_check: passed in $(( $(date +%s) - start )) s"
