@@ -4,9 +4,6 @@
 // both run the installed script itself (<data>/scripts/validate.sh, <data>/reports/make_report.py;
 // apps/install_paths.h finds <data>), so the validation logic lives in one place. Output paths are
 // relative to the caller's directory; the script's exit status is the command's.
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <cstdlib>
 #include <memory>
 
@@ -16,26 +13,9 @@
 #include "apps/install_paths.h"
 #include "cases/case_reader.h"
 
-extern char** environ;
-
 namespace sphfem::app {
 
 namespace {
-
-/// Runs argv[0] (searched in PATH) with the current environment; returns its exit status.
-int run_child(const std::vector<std::string>& args)
-{
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0)
-    throw std::runtime_error(fmt::format("cannot start '{}'", args[0]));
-  int status = 0;
-  if (waitpid(pid, &status, 0) < 0) throw std::runtime_error(fmt::format("waiting for '{}' failed", args[0]));
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return internal_error;
-}
 
 void require_file(const std::filesystem::path& p)
 {
@@ -73,7 +53,7 @@ void add_validate_command(CLI::App& app)
     std::vector<std::string> args{"bash", script.string()};
     if (a->force) args.emplace_back("--force");
     if (!a->cases.empty()) args.insert(args.end(), {"--cases", a->cases});
-    if (const int rc = run_child(args); rc != 0) throw ExitWith{rc};
+    if (const int rc = run_program(args); rc != 0) throw ExitWith{rc};
   });
 }
 
@@ -89,7 +69,7 @@ void add_report_command(CLI::App& app)
   cmd->callback([a] {
     const auto script = data_dir() / "reports" / "make_report.py";
     require_file(script);
-    if (const int rc = run_child({python_interpreter(), script.string(), "--outputs", a->outputs, "--out", a->out});
+    if (const int rc = run_program({python_interpreter(), script.string(), "--outputs", a->outputs, "--out", a->out});
         rc != 0)
       throw ExitWith{rc};
   });

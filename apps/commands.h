@@ -22,5 +22,6 @@ void add_converge_command(CLI::App& app);
 void add_diff_command(CLI::App& app);
 void add_validate_command(CLI::App& app);
 void add_report_command(CLI::App& app);
+void add_score_command(CLI::App& app);
 
 }  // namespace sphfem::app

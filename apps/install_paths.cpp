@@ -1,5 +1,8 @@
 #include "apps/install_paths.h"
 
+#include <spawn.h>
+#include <sys/wait.h>
+
 #include <cstdlib>
 
 #include <fmt/format.h>
@@ -16,6 +19,8 @@
 #ifndef SPHFEM_INSTALL_PLUGINDIR
 #define SPHFEM_INSTALL_PLUGINDIR "lib/sphfem"
 #endif
+
+extern char** environ;
 
 namespace sphfem::app {
 
@@ -87,6 +92,19 @@ std::string python_interpreter()
   if (fs::exists(SPHFEM_CONFIGURED_PYTHON)) return SPHFEM_CONFIGURED_PYTHON;
 #endif
   return "/usr/bin/python3";
+}
+
+int run_program(const std::vector<std::string>& args)
+{
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawnp(&pid, argv[0], nullptr, nullptr, argv.data(), environ) != 0)
+    throw std::runtime_error(fmt::format("cannot start '{}'", args[0]));
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) throw std::runtime_error(fmt::format("waiting for '{}' failed", args[0]));
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 1;
 }
 
 }  // namespace sphfem::app

@@ -35,4 +35,8 @@ std::vector<std::filesystem::path> plugin_dirs();
 /// CMake found at configure time (with matplotlib and numpy), else /usr/bin/python3.
 std::string python_interpreter();
 
+/// Runs args[0] (searched in PATH) with args and the current environment; returns its exit status
+/// (1 when it died of a signal). For the commands that run the installed scripts or this executable.
+int run_program(const std::vector<std::string>& args);
+
 }  // namespace sphfem::app

@@ -20,6 +20,7 @@ int main(int argc, char** argv)
   app::add_diff_command(app);
   app::add_validate_command(app);
   app::add_report_command(app);
+  app::add_score_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

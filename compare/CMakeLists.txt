@@ -3,7 +3,8 @@
 # and convergence tables (issue 5; docs/outputs.md describes what it writes).
 add_library(sphfem_compare_lib STATIC
   series.cpp history_table.cpp node_matching.cpp centreline.cpp field_difference.cpp
-  mesh_interpolator.cpp case_metrics.cpp tolerances.cpp compare_runs.cpp convergence.cpp gold_diff.cpp)
+  mesh_interpolator.cpp case_metrics.cpp tolerances.cpp compare_runs.cpp convergence.cpp gold_diff.cpp
+  score.cpp)
 target_include_directories(sphfem_compare_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sphfem_compare_lib
   PUBLIC sphfem_io Eigen3::Eigen nlohmann_json::nlohmann_json tomlplusplus::tomlplusplus fmt::fmt

@@ -212,6 +212,11 @@ def case_section(page, run, all_checks):
         png = figures.conservation(hist, run.summary, os.path.join(page.fig_dir, f"{slug}_conservation.png"),
                                    f"{title}: conservation")
         page.figure(png, "Energy components, relative total-energy error, linear and angular momentum against time.")
+    try:  # reports/external.py: external codes' scored result sets (issue 16)
+        import external
+        external.add_to_case(page, run, os.path.dirname(os.path.normpath(run.dir)), title, table, esc, fmt)
+    except Exception as e:  # noqa: BLE001 -- report the failure, keep the rest of the page
+        page.not_run(f"reports/external.py failed: {type(e).__name__}: {e}")
     if m and m.get("checks"):
         res = ", ".join(f"{p['solver']} h = {fmt(p['spacing_m'])} m, {fmt(p['n_nodes'])} nodes" for p in prov)
         all_checks.extend(checks_rows(m["checks"], run.dir, res))

@@ -124,6 +124,28 @@ converge_case() {  # converge_case NAME LEVELS COARSEST_SPACING [--set ...]: sph
   done
 }
 
+score_external() {  # every $OUT/external/<code>/<case>/source.toml against $OUT/<case> (docs/outputs.md)
+  # The report's two synthetic external sets (issue 16): our SPH run of the oscillating cylinder
+  # resampled on a jittered cloud, as .pvd/.vtp and as .csv (made again with --force).
+  if [ -d "$OUT/oscillating_cylinder/sph" ]; then
+    local f d
+    for f in vtp csv; do
+      d="$OUT/external/synthetic_$f/oscillating_cylinder"
+      if [ "$FORCE" = 1 ] || [ ! -f "$d/source.toml" ]; then
+        "$BIN" score --synthetic "$OUT/oscillating_cylinder" --format "$f" --frame-interval 0.05 \
+          --label "synthetic_$f" --out "$d" || echo "validate: synthetic $f set not made (see above)"
+      fi
+    done
+  fi
+  local src dir
+  for src in "$OUT"/external/*/*/source.toml; do
+    [ -f "$src" ] || continue
+    dir=$(dirname "$src")
+    "$BIN" score --source "$src" --reference "$OUT/$(basename "$dir")" --out "$dir/score" \
+      || echo "validate: scoring $dir failed (see above)"
+  done
+}
+
 find_python() {
   PY=${SPHFEM_PYTHON:-$(grep -E '^SPHFEM_PYTHON:FILEPATH=' "$BUILD/CMakeCache.txt" 2>/dev/null | cut -d= -f2 || true)}
   if [ -z "$PY" ]; then
@@ -140,6 +162,7 @@ if [ -n "$ONLY" ]; then  # --cases: the named cases, their comparison and the re
       compare_case "$name"
     fi
   done
+  score_external
   find_python
   "$PY" "$DATA/reports/make_report.py" --outputs "$OUT" --out "$REPORT_OUT"
   exit 0
@@ -164,6 +187,7 @@ else
 fi
 compare_case oscillating_cylinder
 compare_case taylor_bar
+score_external
 # Convergence: h = 0.16, 0.08, 0.04 m (357, 2394, 17138 nodes) over the whole 1.5 s (centreline
 # times 0.5, 1.0, 1.5 s); errors against the finest FE run, observed orders, Richardson values, run
 # time per level (about 4 CPU-minutes in all, most of it the finest FE level).
