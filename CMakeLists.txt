@@ -27,6 +27,9 @@ option(SPHFEM_WITH_FLUIDS "Build the weakly compressible SPH fluid solver (sph/f
 option(SPHFEM_NATIVE "Compile with -march=native" ON)
 option(SPHFEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHFEM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+# The worked example of docs/extending.md: a quintic Wendland C4 kernel, sph.kernel = "wendland_c4"
+# (cases/CMakeLists.txt: the case key accepts it only with this option).
+option(SPHFEM_EXAMPLE_EXTENSION "Build the example extension (Wendland C4 kernel, docs/extending.md)" ON)
 
 if(SPHFEM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)

@@ -314,8 +314,14 @@ Scene load_scene(CaseReader& r)
   // Output
   read_output_keys(r, s);
 
-  // SPH
-  s.sph.kernel = r.choice_or("sph.kernel", "wendland_c2", {"wendland_c2", "cubic_spline"}, "SPH kernel (support 2h)");
+  // SPH (wendland_c4: the example extension of docs/extending.md, solids only)
+  s.sph.kernel = r.choice_or("sph.kernel", "wendland_c2",
+                             {"wendland_c2", "cubic_spline"
+#ifdef SPHFEM_EXAMPLE_EXTENSION
+                              , "wendland_c4"
+#endif
+                             },
+                             "SPH kernel (support 2h)");
   s.sph.smoothing_ratio = r.real_or("sph.smoothing_ratio", 1.3, "-", "smoothing length h / spacing",
                                     Range::closed(0.5, 4.0));
   s.sph.correction = r.choice_or("sph.correction", "corrected", {"corrected", "none"},

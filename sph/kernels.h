@@ -5,6 +5,12 @@
 //   Cubic spline (Monaghan & Lattanzio 1985):  f(q) = 1 - 3/2 q^2 + 3/4 q^3 (q < 1),  1/4 (2 - q)^3 (q < 2),
 //       sigma_2 = 10 / (7 pi),  sigma_3 = 1 / pi.
 //
+//   Wendland C4 (the example extension of docs/extending.md; the case key accepts it when built
+//   with SPHFEM_EXAMPLE_EXTENSION, cases/CMakeLists.txt):
+//       with u = q/2, f = (1 - u)^6 (1 + 6u + 35/3 u^2), 0 <= u < 1 (Wendland 1995; Dehnen & Aly 2012,
+//       Table 1: 9/pi and 495/(32 pi) for the support radius H = 2h), so sigma_2 = 9 / (4 pi),
+//       sigma_3 = 495 / (256 pi); df/du = -56/3 u (1 - u)^5 (1 + 5u).
+//
 // The gradient with respect to the evaluation point x of W(x - x_b) is dW/dr (x - x_b) / r.
 #pragma once
 
@@ -14,12 +20,17 @@
 
 namespace sphfem::sph {
 
-enum class KernelType { wendland_c2, cubic_spline };
+enum class KernelType {
+  wendland_c2,
+  cubic_spline,
+  wendland_c4,
+};
 
 inline KernelType parse_kernel(const std::string& name)
 {
   if (name == "wendland_c2") return KernelType::wendland_c2;
   if (name == "cubic_spline") return KernelType::cubic_spline;
+  if (name == "wendland_c4") return KernelType::wendland_c4;
   throw std::invalid_argument("unknown kernel '" + name + "'");
 }
 
@@ -34,6 +45,8 @@ class Kernel {
     double sigma;
     if (type == KernelType::wendland_c2)
       sigma = (dim == 2) ? 7.0 / (4.0 * pi) : 21.0 / (16.0 * pi);
+    else if (type == KernelType::wendland_c4)
+      sigma = (dim == 2) ? 9.0 / (4.0 * pi) : 495.0 / (256.0 * pi);
     else
       sigma = (dim == 2) ? 10.0 / (7.0 * pi) : 1.0 / pi;
     norm_ = sigma * std::pow(inv_h_, dim);
@@ -52,6 +65,10 @@ class Kernel {
       const double t2 = t * t;
       return norm_ * t2 * t2 * (2.0 * q + 1.0);
     }
+    if (type_ == KernelType::wendland_c4) {
+      const double u = 0.5 * q, t = 1.0 - u, t2 = t * t;
+      return norm_ * t2 * t2 * t2 * (1.0 + 6.0 * u + 35.0 / 3.0 * u * u);
+    }
     if (q < 1.0) return norm_ * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
     const double t = 2.0 - q;
     return norm_ * 0.25 * t * t * t;
@@ -67,6 +84,11 @@ class Kernel {
       // d/dq [(1 - q/2)^4 (2q + 1)] = -5 q (1 - q/2)^3
       const double t = 1.0 - 0.5 * q;
       return -5.0 * c * t * t * t;
+    }
+    if (type_ == KernelType::wendland_c4) {
+      // (1/r) dW/dr = c (1/q) (1/2) df/du = -(14/3) c (1 - u)^5 (1 + 5u), u = q/2
+      const double u = 0.5 * q, t = 1.0 - u, t2 = t * t;
+      return -14.0 / 3.0 * c * t2 * t2 * t * (1.0 + 5.0 * u);
     }
     if (q < 1.0) return c * (-3.0 + 2.25 * q);
     const double t = 2.0 - q;
