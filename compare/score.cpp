@@ -340,7 +340,15 @@ nlohmann::json score_dam_break(const ParticleSeries& s, const ScoreOptions& o, c
   };
   const auto origin = vec("fluid", "block_origin"), size = vec("fluid", "block_size"), g = vec("body", "gravity");
   const double a = size[0], x0 = origin[0], gn = std::hypot(g[0], g[1], g[2]);
-  const Frame& f0 = s.frames.front();
+  // Fluid particles only: a `kind` point array (0 fluid, else wall: sphfem's own output) excludes
+  // wall particles; without it every particle is fluid. Frames are in id order, so one index list.
+  std::vector<std::size_t> fluid;
+  const Frame& all0 = s.frames.front();
+  for (std::size_t i = 0; i < all0.size(); ++i)
+    if (!all0.has("kind") || all0.array("kind").values[i] == 0.0) fluid.push_back(i);
+  Frame f0;
+  f0.file = all0.file;
+  for (auto i : fluid) f0.points.push_back(all0.points[i]);
   check_geometry(f0, 1, size[1], "water column height");
   double xmax0 = -1e300;
   for (const auto& x : f0.points) xmax0 = std::max(xmax0, x[0]);
@@ -350,7 +358,7 @@ nlohmann::json score_dam_break(const ParticleSeries& s, const ScoreOptions& o, c
   std::string csv = "time_s,T,Z_over_a_raw,Z_over_a\n";
   for (const auto& f : s.frames) {
     double xm = -1e300;
-    for (const auto& x : f.points) xm = std::max(xm, x[0]);
+    for (auto i : fluid) xm = std::max(xm, f.points[i][0]);
     T.push_back(f.time * tscale);
     Zraw.push_back((xm - x0) / a);
     Z.push_back((xm + delta - x0) / a);
