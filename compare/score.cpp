@@ -496,7 +496,8 @@ nlohmann::json score_series(const ParticleSeries& s, const ScoreOptions& o)
   if (times.empty()) {
     const std::string tf = find_tolerances(o.reference_dir);
     if (!tf.empty()) times = read_tolerances(tf).compare_times;
-    if (times.empty()) times = {T / 3, 2 * T / 3, T};
+    if (times.empty())  // as compare does: the reference's frames nearest to T/3, 2T/3, T
+      for (double tq : {T / 3, 2 * T / 3, T}) times.push_back(fe.times[fe.nearest(tq)]);
   }
   for (double tq : times)
     if (std::abs(s.frames[s.nearest(tq)].time - tq) > ttol)
