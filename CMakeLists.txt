@@ -27,6 +27,9 @@ option(SPHFEM_WITH_FLUIDS "Build the weakly compressible SPH fluid solver (sph/f
 option(SPHFEM_NATIVE "Compile with -march=native" ON)
 option(SPHFEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHFEM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+# The worked example of docs/extending.md: a quintic Wendland C4 kernel, sph.kernel = "wendland_c4"
+# (cases/CMakeLists.txt: the case key accepts it only with this option).
+option(SPHFEM_EXAMPLE_EXTENSION "Build the example extension (Wendland C4 kernel, docs/extending.md)" ON)
 
 if(SPHFEM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)
@@ -77,6 +80,7 @@ else()
   message(WARNING "No python3 with matplotlib and numpy found (install python3-matplotlib python3-numpy): the report cannot be drawn")
 endif()
 
+include(GNUInstallDirs)
 add_subdirectory(materials)
 add_subdirectory(cases)
 add_subdirectory(io)
@@ -87,6 +91,7 @@ if(SPHFEM_HAVE_DEALII)
 endif()
 add_subdirectory(compare)
 add_subdirectory(apps)
+include(cmake/install.cmake)  # cmake --install, cpack -G DEB (issue 16)
 
 if(SPHFEM_BUILD_TESTS)
   enable_testing()

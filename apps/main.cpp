@@ -21,6 +21,9 @@ int main(int argc, char** argv)
   app::add_diff_command(app);
   bool debug_mapped = false;  // hidden diagnostic (apps/fem_plugin.h)
   app.add_flag("--debug-mapped-libraries", debug_mapped, "list the shared objects mapped at the end")->group("");
+  app::add_validate_command(app);
+  app::add_report_command(app);
+  app::add_score_command(app);
   try {
     app.parse(argc, argv);
     if (debug_mapped) app::print_mapped_libraries();
