@@ -40,6 +40,10 @@ void read_output_keys(CaseReader& r, Scene& s)
   }
   s.output.progress_every =
       r.integer_or("output.progress_every", 500, "steps between progress lines", Range::closed(1, 1e9));
+  s.output.checkpoint_interval = r.real_or(
+      "output.checkpoint_interval", 0.0, "s",
+      "simulated time between checkpoints in DIR/<solver>/checkpoint/ (sphfem run --restart DIR); 0: none",
+      Range::non_negative());
 }
 
 /// The keys of a fluid scene (issue 6). Shared sections (time, output, sph) are read with the same

@@ -68,6 +68,7 @@ struct Scene {
     double vtu_interval = 0.0;  ///< [s] between VTU frames (a multiple of interval); 0: every row
     bool vtu = true;
     long progress_every = 500;  ///< steps between progress lines
+    double checkpoint_interval = 0.0;  ///< [s] of simulated time between checkpoints; 0: none (io/checkpoint.h)
   } output;
 
   struct Sph {

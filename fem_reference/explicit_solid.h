@@ -102,6 +102,10 @@
 #include "materials/solid_material.h"
 #include "verification/manufactured.h"
 
+namespace sphfem::io {
+class StateArchive;
+}
+
 namespace sphfem::fem {
 
 enum class Volumetric { full, mean_dilatation };
@@ -172,6 +176,11 @@ class ExplicitSolid {
   /// Errors of the current state against the manufactured solution (requires manufactured()):
   /// nodal positions over the free nodes, Peff_q at the Gauss points with weights JxW_q.
   mms::Errors manufactured_errors(const QuadratureFields& fields) const;
+
+  /// Saves or restores the state a step carries to the next (io/checkpoint.h; defined in
+  /// explicit_solid_checkpoint.h): x, v, acc, f_int, the Gauss-point history, the strain energy,
+  /// the plastic dissipation, the wall projections and the time.
+  void checkpoint(io::StateArchive& ar);
 
   const Q1Geometry<dim>& geometry() const { return geom_; }
   const NodeSet<dim>& nodes() const { return nodes_; }

@@ -20,6 +20,7 @@
 #include "fem_reference/explicit_solid.h"
 #include "io/atomic_file.h"
 #include "io/run_info.h"
+#include "io/run_checkpoint.h"
 #include "io/solid_recorder.h"
 
 namespace sphfem::fem {
@@ -578,11 +579,25 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
                "work on the body)\n",
                scene_.manufactured.motion, std::count(mms_->driven().begin(), mms_->driven().end(), char(1)), n);
 
-  internal_forces(false);
-  check_state(0, 0.0);
-  accelerations();
+  // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
+  auto state = [&](io::StateArchive& ar) {
+    checkpoint(ar);
+    rec.checkpoint(ar);
+  };
+  LoopCheckpoints ck;
+  ck.interval = opt.checkpoint_interval;
+  ck.save = [&](const LoopPosition& p) { io::save_run_checkpoint(opt, scene_, "fem", p, sched, state); };
+  LoopPosition resume;
+  if (opt.restart) {
+    resume = io::load_run_checkpoint(opt, "fem", sched, state);
+    ck.resume = &resume;
+  } else {
+    internal_forces(false);
+    check_state(0, 0.0);
+    accelerations();
+  }
   mms::Errors mms_errors;
-  auto write = [&](long step, double t) {
+  auto write = [&](long step, double t, bool last_frame) {
     auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy_, plastic_dissipation_);
     const QuadratureFields qf = quadrature_fields();
     if (mms_) {
@@ -601,13 +616,13 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
       s.max_equivalent_plastic_strain =
           *std::max_element(qf.equivalent_plastic_strain.begin(), qf.equivalent_plastic_strain.end());
     }
-    rec.record(s, true);
+    rec.record(s, true, last_frame);
   };
   const auto t_setup = clock::now();
-  write(0, 0.0);
+  if (!opt.restart) write(0, 0.0, false);
 
   const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-                                          write, "fem", "element-step", nc);
+                                          write, "fem", "element-step", nc, ck);
   rec.flush();
   // Set-up includes the constructor's deal.II mesh and geometry factors.
   const double wall = construction_s_ + std::chrono::duration<double>(clock::now() - t_start).count();
@@ -638,7 +653,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
                loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(nc),
                j["cpu_ns_per_element_step"].get<double>(), omp_get_max_threads(), rec.energy_error(),
                rec.momentum_drift(), rec.angular_momentum_drift());
-  if (loop.status != "completed") throw InstabilityError(loop.message);
+  if (loop.status == "unstable") throw InstabilityError(loop.message);
   return j;
 }
 
@@ -657,3 +672,5 @@ nlohmann::json run_fem_solid(const Scene& scene, const RunOptions& options)
 }
 
 }  // namespace sphfem::fem
+
+#include "fem_reference/explicit_solid_checkpoint.h"

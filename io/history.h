@@ -6,6 +6,8 @@
 
 namespace sphfem::io {
 
+class StateArchive;
+
 class HistoryWriter {
  public:
   HistoryWriter(std::string path, std::vector<std::string> columns);
@@ -15,6 +17,8 @@ class HistoryWriter {
   void flush() const;
   const std::vector<std::string>& columns() const { return columns_; }
   const std::vector<std::vector<double>>& rows() const { return rows_; }
+  /// Saves or restores the rows so far (io/checkpoint.h): a restart rewrites history.csv from them.
+  void checkpoint(StateArchive& ar);
 
  private:
   std::string path_;

@@ -74,7 +74,7 @@ SolidRecorder<dim>::SolidRecorder(const std::string& out_dir, const std::string&
 }
 
 template <int dim>
-void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame)
+void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame, bool last_frame)
 {
   const auto& x = *s.x;
   const auto& v = *s.v;
@@ -157,7 +157,7 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame)
   if (!frame) return;
   history_.flush();
   if (!scene_.output.vtu) return;
-  if (const double vi = scene_.output.vtu_interval; vi > 0.0) {
+  if (const double vi = scene_.output.vtu_interval; vi > 0.0 && !last_frame) {
     // Output times are whole multiples of output.interval (both solvers); frames at multiples of vi.
     const double k = s.time / vi;
     if (std::abs(k - std::round(k)) > 1e-6) return;
@@ -207,6 +207,27 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame)
   f.nodes_per_cell = NodeSet<dim>::nodes_per_cell;
   f.cells = &cells_flat_;
   series_.write(s.time, f);
+}
+
+template <int dim>
+void SolidRecorder<dim>::checkpoint(StateArchive& ar)
+{
+  history_.checkpoint(ar);
+  series_.checkpoint(ar);
+  ar.field("recorder.first", first_);
+  ar.field("recorder.p0", p0_);
+  ar.field("recorder.L0", L0_);
+  double* scalars[] = {&p_scale_, &L_scale_, &e0_, &k_max_, &momentum_drift_, &angular_drift_, &energy_error_,
+                       &last_energy_, &last_kinetic_, &max_abs_energy_dev_, &k0_, &length_, &impact_radius_,
+                       &max_eps_, &dissipation_, &contact_radius_, &lift_, &last_time_};
+  std::vector<double> values;
+  for (double* d : scalars) values.push_back(*d);
+  ar.field("recorder.scalars", values);
+  if (values.size() != std::size(scalars)) throw CaseError("checkpoint: recorder.scalars has the wrong length");
+  for (std::size_t i = 0; i < values.size(); ++i) *scalars[i] = values[i];
+  ar.field("recorder.last_step", last_step_);
+  ar.field("recorder.mms_errors", mms_errors_);
+  if (!ar.saving()) history_.flush();
 }
 
 template <int dim>

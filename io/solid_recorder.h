@@ -34,6 +34,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cases/scene.h"
+#include "io/checkpoint.h"
 #include "io/history.h"
 #include "io/vtu_series.h"
 #include "materials/tensor.h"
@@ -83,10 +84,15 @@ class SolidRecorder {
   SolidRecorder(const std::string& out_dir, const std::string& solver, const Scene& scene, const NodeSet<dim>& nodes,
                 const std::vector<double>& mass);
 
-  /// Appends a history row (and a VTU frame when `frame` and output.vtu).
-  void record(const SolidState<dim>& s, bool frame);
+  /// Appends a history row (and a VTU frame when `frame` and output.vtu, at multiples of
+  /// output.vtu_interval, or whatever the time when `last_frame`: the run ends here).
+  void record(const SolidState<dim>& s, bool frame, bool last_frame = false);
   /// Flushes history.csv (atomically).
   void flush() const { history_.flush(); }
+  /// Saves or restores the recorder: rows and frames so far, the reference values and running maxima
+  /// of the diagnostics (io/checkpoint.h). A restore rewrites history.csv and the .pvd to the rows and
+  /// frames of the checkpoint.
+  void checkpoint(StateArchive& ar);
 
   double momentum_drift() const { return momentum_drift_; }
   double angular_momentum_drift() const { return angular_drift_; }

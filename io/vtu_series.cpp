@@ -14,6 +14,7 @@
 #include <vtkXMLUnstructuredGridWriter.h>
 
 #include "io/atomic_file.h"
+#include "io/checkpoint.h"
 
 namespace sphfem::io {
 
@@ -86,6 +87,11 @@ void VtuSeries::write(double time, const Frame& frame)
   write_vtu(directory_ + "/" + file, frame);
   times_.push_back(time);
   files_.push_back(file);
+  write_collection();
+}
+
+void VtuSeries::write_collection() const
+{
   std::string pvd =
       "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       "  <Collection>\n";
@@ -93,6 +99,15 @@ void VtuSeries::write(double time, const Frame& frame)
     pvd += fmt::format("    <DataSet timestep=\"{:.10e}\" group=\"\" part=\"0\" file=\"{}\"/>\n", times_[i], files_[i]);
   pvd += "  </Collection>\n</VTKFile>\n";
   write_text_atomic(directory_ + "/" + prefix_ + ".pvd", pvd);
+}
+
+void VtuSeries::checkpoint(StateArchive& ar)
+{
+  ar.field("series.times", times_);
+  ar.field("series.files", files_);
+  // A restart drops the frames written after the checkpoint from the collection (their files are
+  // overwritten as the series reaches them again).
+  if (!ar.saving() && !times_.empty()) write_collection();
 }
 
 }  // namespace sphfem::io

@@ -9,6 +9,8 @@
 
 namespace sphfem::io {
 
+class StateArchive;
+
 struct PointField {
   std::string name;
   int components = 1;          ///< 1, 3 or 9 (row-major 3x3 tensor)
@@ -33,8 +35,11 @@ class VtuSeries {
   /// Writes the frame and rewrites the .pvd (atomically) so the series is readable at any time.
   void write(double time, const Frame& frame);
   std::size_t size() const { return times_.size(); }
+  /// Saves or restores the frames written so far (io/checkpoint.h): a restart continues the series.
+  void checkpoint(StateArchive& ar);
 
  private:
+  void write_collection() const;
   std::string directory_, prefix_;
   std::vector<double> times_;
   std::vector<std::string> files_;

@@ -10,6 +10,7 @@
 #include "cases/initial_conditions.h"
 #include "cases/run_loop.h"
 #include "io/atomic_file.h"
+#include "io/run_checkpoint.h"
 #include "io/solid_recorder.h"
 #include "io/run_info.h"
 
@@ -370,10 +371,24 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
                  "NaN and det F checks stay\n");
   }
 
-  deformation_and_stress(false);
-  check_state(0, 0.0);
-  accelerations();
-  auto write = [&](long step, double t) {
+  // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
+  auto state = [&](io::StateArchive& ar) {
+    checkpoint(ar);
+    rec.checkpoint(ar);
+  };
+  LoopCheckpoints ck;
+  ck.interval = opt.checkpoint_interval;
+  ck.save = [&](const LoopPosition& p) { io::save_run_checkpoint(opt, scene_, "sph", p, sched, state); };
+  LoopPosition resume;
+  if (opt.restart) {
+    resume = io::load_run_checkpoint(opt, "sph", sched, state);
+    ck.resume = &resume;
+  } else {
+    deformation_and_stress(false);
+    check_state(0, 0.0);
+    accelerations();
+  }
+  auto write = [&](long step, double t, bool last_frame) {
     auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), plastic_dissipation_);
     const auto F3 = deformation_gradient3();
     const auto sigma = cauchy_stress();
@@ -390,13 +405,13 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
       errors = manufactured_errors();
       s.manufactured = &errors;
     }
-    rec.record(s, true);
+    rec.record(s, true, last_frame);
   };
   const auto t_setup = clock::now();
-  write(0, 0.0);
+  if (!opt.restart) write(0, 0.0, false);
 
   const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-                                          write, "sph", "particle-step", n);
+                                          write, "sph", "particle-step", n, ck);
   rec.flush();
   if (mms_) write_manufactured_state(opt.out_dir + "/sph/manufactured_final.csv");
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
@@ -426,7 +441,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
                "energy error {:.3e}, momentum drift {:.3e}, angular momentum drift {:.3e}\n",
                loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
                rec.energy_error(), rec.momentum_drift(), rec.angular_momentum_drift());
-  if (loop.status != "completed") throw InstabilityError(loop.message);
+  if (loop.status == "unstable") throw InstabilityError(loop.message);
   return j;
 }
 

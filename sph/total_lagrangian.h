@@ -33,6 +33,10 @@
 #include "sph/rigid_wall.h"
 #include "verification/manufactured.h"
 
+namespace sphfem::io {
+class StateArchive;
+}
+
 namespace sphfem::sph {
 
 template <int dim, class Law>
@@ -85,6 +89,11 @@ class TotalLagrangianSolid {
   /// Runs to time.end (or max_steps), writing outputs under options.out_dir; returns the
   /// summary entry. Throws InstabilityError (last good output kept).
   nlohmann::json run(const RunOptions& options);
+
+  /// Saves or restores the state a step carries to the next (io/checkpoint.h; defined in
+  /// total_lagrangian_checkpoint.cpp): x, v, acc, F, P, Q, the J2 history, the plastic dissipation
+  /// and the time. The rest (gradients, masses, masks) is rebuilt from the case.
+  void checkpoint(io::StateArchive& ar);
 
   const std::vector<std::string>& passes() const { return passes_; }
   double time_step() const { return dt_; }

@@ -37,6 +37,9 @@ class FluidRecorder {
   /// Writes DIR/sph/snapshots/positions_NN.csv of the fluid particles.
   void snapshot();
   void flush() const { history_.flush(); }
+  /// Saves or restores the recorder (io/checkpoint.h; fluid_checkpoint.cpp); a restore rewrites
+  /// history.csv and the .pvd to the rows and frames of the checkpoint.
+  void checkpoint(io::StateArchive& ar);
 
   double momentum_drift() const { return momentum_drift_; }
   double energy_error() const { return energy_error_; }

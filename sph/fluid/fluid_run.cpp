@@ -8,6 +8,7 @@
 
 #include "cases/run_loop.h"
 #include "io/atomic_file.h"
+#include "io/run_checkpoint.h"
 #include "io/run_info.h"
 #include "io/solid_recorder.h"
 #include "sph/fluid/fluid_analysis.h"
@@ -55,15 +56,29 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
     fmt::print("sph: passes: {}\n", fmt::join(passes_, " -> "));
   }
   const auto t_setup = clock::now();
-  rec.record(true);
-  if (snapshot_due(0)) rec.snapshot();
+  const std::size_t builds0 = list_.builds();  // the constructor's: the same on a restart
+  // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
+  auto state = [&](io::StateArchive& ar) {
+    checkpoint(ar);
+    rec.checkpoint(ar);
+  };
+  LoopCheckpoints ck;
+  ck.interval = opt.checkpoint_interval;
+  ck.save = [&](const LoopPosition& p) { io::save_run_checkpoint(opt, scene_, "sph", p, sched, state); };
+  LoopPosition resume;
+  if (opt.restart) {
+    resume = io::load_run_checkpoint(opt, "sph", sched, state);
+    ck.resume = &resume;
+  } else {
+    rec.record(true);
+    if (snapshot_due(0)) rec.snapshot();
+  }
 
-  const std::size_t builds0 = list_.builds();
   const LoopResult loop = run_step_loop(
       sched, rec, opt, scene_.output.progress_every, /*adaptive=*/false,
       [&](long, double, double step_dt) { step(step_dt); },
-      [&](long k, double) {
-        rec.record(k % per_frame == 0 || k == sched.n_steps);
+      [&](long k, double, bool last_frame) {
+        rec.record(k % per_frame == 0 || last_frame);
         if (snapshot_due(k)) rec.snapshot();
       },
       [&](long k, double, const LoopResult& r) {
@@ -72,7 +87,7 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
                    k, sched.n_steps, time_, rec.last_total_energy(), rec.last_kinetic_energy(), max_speed(),
                    r.ns_per(n));
       },
-      [&] { return dt_; });
+      [&] { return dt_; }, ck);
   rec.flush();
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();
@@ -106,7 +121,7 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
                loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
                j["cpu_ns_per_particle_step"].get<double>(),
                list_.builds() - builds0, rec.energy_error(), rec.momentum_drift(), rec.max_outside());
-  if (loop.status != "completed") throw InstabilityError(loop.message);
+  if (loop.status == "unstable") throw InstabilityError(loop.message);
   return j;
 }
 

@@ -102,6 +102,10 @@ class FluidSolver {
   /// Runs to time.end (or max_steps), writing outputs under options.out_dir; returns the summary
   /// entry. Throws InstabilityError (last good output kept).
   nlohmann::json run(const RunOptions& options);
+  /// Saves or restores the state a step carries to the next (io/checkpoint.h; fluid_checkpoint.cpp):
+  /// every per-particle array in the current (Morton) particle order, the neighbour list with its
+  /// build positions, the step counters and the energy accumulators.
+  void checkpoint(io::StateArchive& ar);
 
   // Diagnostics (fluid particles).
   double kinetic_energy() const;

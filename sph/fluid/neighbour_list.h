@@ -23,6 +23,10 @@
 
 #include "sph/neighbour_search.h"
 
+namespace sphfem::io {
+class StateArchive;
+}
+
 namespace sphfem::sph::fluid {
 
 /// Axis-aligned box with optional periodicity per axis (minimum-image convention).
@@ -82,6 +86,9 @@ class NeighbourList {
   double radius() const { return radius_; }
   std::size_t builds() const { return builds_; }
   std::size_t bytes() const;
+  /// Saves or restores the rows, radius and build count (fluid_checkpoint.cpp); the work arrays are
+  /// refilled by the next build.
+  void checkpoint(io::StateArchive& ar);
 
  private:
   NeighbourRows rows_;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <csignal>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -105,6 +107,90 @@ TEST(RunLoop, MaxStepsStopsEarlyWithAnOutput)
   EXPECT_EQ(r.steps_done, 7);
   ASSERT_EQ(out_steps.size(), 1u);
   EXPECT_EQ(out_steps[0], 7);
+}
+
+// Checkpoint and restart (issue 15 item 4): a run stopped by a signal after a checkpoint and
+// resumed from the saved position and schedule takes exactly the steps (k, dt) and outputs (k, t)
+// of the uninterrupted run, stopped inside an interval and on an interval end, with a fixed and
+// with an adaptive schedule (its stable step a function of the state, here of the step count).
+namespace {
+
+struct Trace {
+  std::vector<std::pair<long, double>> steps, outputs;
+  LoopPosition position;
+  StepControllerState controller;
+};
+
+/// Runs to the end (stop_at = 0), or stops after step stop_at (a signal raised during it). The
+/// outputs a stopped run writes after its checkpoint (its last frame) are not in the trace: the
+/// checkpoint does not hold them, the resumed run writes what the uninterrupted one does.
+Trace run_split(bool adaptive, long stop_at, const Trace* resume = nullptr)
+{
+  auto sched = StepSchedule::make(0.3, 1.0, 4.5, -1);
+  if (resume) sched.restore(resume->controller);
+  FakeRecorder rec;
+  Trace tr;
+  volatile std::sig_atomic_t flag = 0;
+  RunOptions opt = quiet();
+  opt.interrupt = &flag;
+  bool checkpointed = false;
+  long state = resume ? resume->position.k : 0;  // the "solver state": steps taken
+  LoopCheckpoints ck;
+  ck.save = [&](const LoopPosition& p) {
+    tr.position = p;
+    tr.controller = sched.controller();
+    checkpointed = true;
+  };
+  if (resume) ck.resume = &resume->position;
+  const LoopResult r = run_step_loop(
+      sched, rec, opt, 1, adaptive,
+      [&](long k, double, double dt) {
+        tr.steps.push_back({k, dt});
+        state = k;
+        if (k == stop_at) flag = SIGINT;
+      },
+      [&](long k, double t) {
+        if (!checkpointed) tr.outputs.push_back({k, t});
+      },
+      [](long, double, const LoopResult&) {}, [&] { return 0.3 / (1.0 + 0.05 * static_cast<double>(state)); }, ck);
+  EXPECT_EQ(r.status, stop_at > 0 ? "interrupted" : "completed");
+  if (stop_at > 0) EXPECT_EQ(r.steps_done, stop_at);
+  return tr;
+}
+
+}  // namespace
+
+TEST(RunLoop, RestartFromACheckpointRepeatsTheUninterruptedSteps)
+{
+  for (bool adaptive : {false, true})
+    for (long stop : {3L, 4L, 9L}) {  // inside the first interval (4 steps of 0.25 s), on its end, later
+      const Trace whole = run_split(adaptive, 0);
+      const Trace first = run_split(adaptive, stop);
+      EXPECT_EQ(first.position.k, stop);
+      const Trace second = run_split(adaptive, 0, &first);
+      auto steps = first.steps, outputs = first.outputs;
+      steps.insert(steps.end(), second.steps.begin(), second.steps.end());
+      outputs.insert(outputs.end(), second.outputs.begin(), second.outputs.end());
+      EXPECT_EQ(steps, whole.steps) << "stop " << stop << " adaptive " << adaptive;  // dt compared exactly
+      EXPECT_EQ(outputs, whole.outputs) << "stop " << stop << " adaptive " << adaptive;
+    }
+}
+
+TEST(RunLoop, MaxStepsWithCheckpointsSavesBeforeTheLastFrame)
+{
+  // --max-steps 6 with checkpoints on: the checkpoint is taken after step 6 (inside the second
+  // interval), before the output that ends the run there.
+  auto sched = StepSchedule::make(0.3, 1.0, 4.5, 6);
+  FakeRecorder rec;
+  std::vector<long> events;  // output k, or -k for the checkpoint
+  LoopCheckpoints ck;
+  ck.interval = 100.0;  // on, but never crossed
+  ck.save = [&](const LoopPosition& p) { events.push_back(-p.k); };
+  run_step_loop(
+      sched, rec, quiet(), 1, false, [](long, double, double) {}, [&](long k, double) { events.push_back(k); },
+      [](long, double, const LoopResult&) {}, [] { return 0.3; }, ck);
+  EXPECT_EQ(events, (std::vector<long>{4, -6, 6}));
+  EXPECT_EQ(sched.n_to_end, 18);  // the restart continues to the end
 }
 
 TEST(RunLoop, SmallestStretchIsRotationInvariant)

@@ -1,0 +1,66 @@
+// Checkpoints of a solver run (issue 15 item 4): the sections every solver's checkpoint shares
+// (meta, loop position, step controller) around the solver's and its recorder's own state, and the
+// checks `sphfem run --restart` makes before it continues (build, case, solver). Format in
+// io/checkpoint.h and docs/outputs.md.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cases/run_loop.h"
+#include "cases/scene.h"
+#include "io/checkpoint.h"
+
+namespace sphfem::io {
+
+/// The "meta" section: format name, build id (io/build_info.h), solver, dimension, case file,
+/// its text and overrides, the resolved case, step and time.
+nlohmann::json checkpoint_meta(const RunOptions& opt, const Scene& scene, const std::string& solver, long step,
+                               double time);
+/// Reads the meta section of a validated checkpoint.
+nlohmann::json read_checkpoint_meta(const CheckpointReader& ck);
+/// Refuses (CaseError, exit 2) a checkpoint written by another build or for another solver.
+void check_checkpoint_origin(const CheckpointReader& ck, const nlohmann::json& meta, const std::string& solver);
+/// Refuses a checkpoint of another case: `scene` (the case given with --restart) must resolve to
+/// the case text the checkpoint ran; the message names the first differing line.
+void check_checkpoint_case(const CheckpointReader& ck, const nlohmann::json& meta, const Scene& scene);
+/// The resolved case as written to case.resolved.toml.
+std::string resolved_text(const Scene& scene);
+/// Loop position and step controller (both directions).
+void archive_loop(StateArchive& ar, LoopPosition& p, StepControllerState& c);
+
+/// Writes out_dir/<solver>/checkpoint/state.bin: meta, loop, then `state(ar)` (solver, recorder).
+template <class StateFn>
+void save_run_checkpoint(const RunOptions& opt, const Scene& scene, const std::string& solver, const LoopPosition& p,
+                         const StepSchedule& sched, StateFn&& state)
+{
+  CheckpointWriter w;
+  StateArchive ar(w);
+  std::string meta = checkpoint_meta(opt, scene, solver, p.k, p.time).dump(1);
+  ar.field("meta", meta);
+  LoopPosition pos = p;
+  StepControllerState c = sched.controller();
+  archive_loop(ar, pos, c);
+  state(ar);
+  w.write(checkpoint_path(opt.out_dir, solver));
+}
+
+/// Reads the checkpoint back (already checked by the CLI): restores the schedule and the state
+/// through `state(ar)`, returns where the loop resumes.
+template <class StateFn>
+LoopPosition load_run_checkpoint(const RunOptions& opt, const std::string& solver, StepSchedule& sched,
+                                 StateFn&& state)
+{
+  const CheckpointReader ck(checkpoint_path(opt.out_dir, solver));
+  check_checkpoint_origin(ck, read_checkpoint_meta(ck), solver);
+  StateArchive ar(ck);
+  LoopPosition pos;
+  StepControllerState c;
+  archive_loop(ar, pos, c);
+  sched.restore(c);
+  state(ar);
+  return pos;
+}
+
+}  // namespace sphfem::io

@@ -1,0 +1,34 @@
+// TotalLagrangianSolid::checkpoint (issue 15 item 4), kept apart from the solver's passes.
+// What a step carries to the next: x, v, acc (the first half kick uses the previous step's a),
+// F and P, Q (output and the next gather), the J2 history (both buffers: the pass writes the
+// updated one from the committed one), the accumulated plastic dissipation, the time and the
+// particle flagged by the last pass. Everything else is rebuilt from the case by the constructor.
+#include "io/checkpoint.h"
+#include "sph/total_lagrangian.h"
+
+namespace sphfem::sph {
+
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::checkpoint(io::StateArchive& ar)
+{
+  ar.sized_field("sph.x", x);
+  ar.sized_field("sph.v", v);
+  ar.sized_field("sph.acc", acc);
+  ar.sized_field("sph.F", F);
+  ar.sized_field("sph.P", P);
+  ar.sized_field("sph.Q", Q);
+  if constexpr (Law::has_history) {
+    ar.sized_field("sph.history", history_);
+    ar.sized_field("sph.history_new", history_new_);
+  }
+  ar.field("sph.plastic_dissipation", plastic_dissipation_);
+  ar.field("sph.time", time_);
+  ar.field("sph.bad_particle", bad_particle_);
+}
+
+template void TotalLagrangianSolid<2, materials::NeoHookean>::checkpoint(io::StateArchive&);
+template void TotalLagrangianSolid<3, materials::NeoHookean>::checkpoint(io::StateArchive&);
+template void TotalLagrangianSolid<2, materials::J2Plasticity>::checkpoint(io::StateArchive&);
+template void TotalLagrangianSolid<3, materials::J2Plasticity>::checkpoint(io::StateArchive&);
+
+}  // namespace sphfem::sph

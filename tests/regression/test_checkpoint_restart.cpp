@@ -1,0 +1,228 @@
+// Checkpoint, restart and clean interruption (issue 15 items 4, 5), through the sphfem executable.
+// Bitwise: a run cut at step N/2 (--max-steps, checkpoints on) and continued with
+// `sphfem run --restart DIR` writes the same bytes as the uninterrupted run (history.csv, every VTU
+// frame, the .pvd, case.resolved.toml, summary.json apart from its timings), at 1 and 2 threads.
+// Cases: the Taylor bar (J2 history, rigid wall, adaptive step) at R/2.5 cut to 10 us with frames
+// every 2 us, and the 2-D dam break (fluid: list rebuilds, Morton reordering) to 0.04 s; the FE
+// solver in fem_checkpoint_restart_test.cpp. The overrides (end time, frame interval, time.adaptive)
+// make the runs short and put frames inside them; each test's name says so.
+// Refusals exit 2 naming the reason; SIGINT / SIGTERM stop with status "interrupted", a checkpoint
+// and 130 / 143, and the restart after a signal again equals the uninterrupted run; a second
+// signal and kill -9 leave only whole files.
+#include "common/restart_test.h"
+
+#include "compare/series.h"
+#include "io/checkpoint.h"
+#include "io/run_checkpoint.h"
+
+using namespace restart_test;
+
+namespace {
+
+const std::string kTaylor = std::string(SPHFEM_SOURCE_DIR) + "/cases/taylor_bar/case.toml";
+const std::string kCylinder = std::string(SPHFEM_SOURCE_DIR) + "/cases/oscillating_cylinder/case.toml";
+const std::string kDamBreak = std::string(SPHFEM_SOURCE_DIR) + "/cases/dam_break_2d/case.toml";
+
+/// The Taylor bar at R/2.5 for 10 us, frames every 2 us: ~740 steps.
+std::vector<std::string> short_taylor(const std::string& solver, bool adaptive)
+{
+  std::vector<std::string> a = {"run",   kTaylor,         "--solver", solver, "--set", "discretisation.spacing=0.00128",
+                                "--set", "time.end=10e-6", "--set",    "output.vtu_interval=2e-6"};
+  if (adaptive) a.insert(a.end(), {"--set", "time.adaptive=true"});
+  return a;
+}
+
+std::string dir(const std::string& name) { return fs::absolute("checkpoint_runs/" + name).string(); }
+
+/// A finished cut run with a checkpoint, for the refusal tests.
+std::string checkpointed_run()
+{
+  static const std::string d = [] {
+    const std::string out = dir("refusal_base");
+    fs::remove_all(out);
+    fs::create_directories(out);
+    auto args = short_taylor("sph", false);
+    args.insert(args.end(), {"--out", out, "--quiet", "--max-steps", "100", "--checkpoint-interval", "1e9"});
+    EXPECT_EQ(run(args, out + ".log"), 0) << read_bytes(out + ".log");
+    return out;
+  }();
+  return d;
+}
+
+/// A copy of the checkpointed run to tamper with.
+std::string tamper_copy(const std::string& name)
+{
+  const std::string d = dir(name);
+  fs::remove_all(d);
+  fs::copy(checkpointed_run(), d, fs::copy_options::recursive);
+  return d;
+}
+
+void expect_refused(const std::vector<std::string>& args, const std::string& reason_regex, const std::string& log)
+{
+  fs::remove(log);
+  EXPECT_EQ(run(args, log), 2) << read_bytes(log);
+  EXPECT_TRUE(std::regex_search(read_bytes(log), std::regex(reason_regex))) << read_bytes(log);
+}
+
+}  // namespace
+
+TEST(CheckpointRestart, SphSolidTaylorBarShortAdaptiveIsBitwise)
+{
+  // Cut at step 333: inside an output interval (74 steps per microsecond at R/2.5).
+  expect_restart_bitwise(dir("sph_taylor"), short_taylor("sph", true), 333);
+}
+
+TEST(CheckpointRestart, FluidDamBreak2dShortIsBitwise)
+{
+  expect_restart_bitwise(dir("fluid_dam_break"),
+                         {"run", kDamBreak, "--set", "time.end=0.04", "--set", "output.vtu_interval=0.01"}, 157);
+}
+
+TEST(CheckpointRestart, RefusesAnotherCase)
+{
+  const std::string d = checkpointed_run();
+  expect_refused({"run", kTaylor, "--restart", d, "--quiet"}, "of another case: .*discretisation\\.spacing|of another case",
+                 dir("refuse_case.log"));
+  expect_refused({"run", kCylinder, "--restart", d, "--quiet"}, "of another case", dir("refuse_case2.log"));
+}
+
+TEST(CheckpointRestart, RefusesACorruptedTruncatedOrForeignCheckpoint)
+{
+  {
+    const std::string d = tamper_copy("corrupted");
+    const std::string path = d + "/sph/checkpoint/state.bin";
+    std::string bytes = read_bytes(path);
+    bytes[bytes.size() / 2] ^= 0x20;
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    expect_refused({"run", "--restart", d, "--quiet"}, "state\\.bin: corrupted", d + ".log");
+  }
+  {
+    const std::string d = tamper_copy("truncated");
+    const std::string path = d + "/sph/checkpoint/state.bin";
+    fs::resize_file(path, fs::file_size(path) - 1000);
+    expect_refused({"run", "--restart", d, "--quiet"}, "state\\.bin: truncated", d + ".log");
+  }
+  {
+    // Another build: the meta section's build id changed, the header's hash made to match again
+    // (the format of docs/outputs.md: hash = FNV-1a 64 of the bytes after the 32-byte header, at 24).
+    const std::string d = tamper_copy("foreign_build");
+    const std::string path = d + "/sph/checkpoint/state.bin";
+    std::string bytes = read_bytes(path);
+    const std::size_t at = bytes.find("\"build\": \"");
+    ASSERT_NE(at, std::string::npos);
+    char& c = bytes[at + 10];
+    c = c == 'x' ? 'y' : 'x';
+    const std::uint64_t h = sphfem::io::fnv1a64(bytes.data() + 32, bytes.size() - 32);
+    std::memcpy(bytes.data() + 24, &h, sizeof h);
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    expect_refused({"run", "--restart", d, "--quiet"}, "written by another build", d + ".log");
+  }
+  {
+    const std::string d = tamper_copy("missing");
+    fs::remove(d + "/sph/checkpoint/state.bin");
+    expect_refused({"run", "--restart", d, "--quiet"}, "state\\.bin: cannot be read", d + ".log");
+  }
+}
+
+TEST(CheckpointRestart, CheckpointIntervalKeepsOneCompleteFile)
+{
+  // output.checkpoint_interval (the case key) every 2 us over 10 us: one state.bin, of the last
+  // checkpoint (t = 10 us = the end), and no temporary file left.
+  const std::string d = dir("interval");
+  fs::remove_all(d);
+  auto args = short_taylor("sph", false);
+  args.insert(args.end(), {"--set", "output.checkpoint_interval=2e-6", "--out", d, "--quiet"});
+  ASSERT_EQ(run(args, d + ".log"), 0) << read_bytes(d + ".log");
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(d + "/sph/checkpoint")) files.push_back(e.path().filename().string());
+  EXPECT_EQ(files, std::vector<std::string>{"state.bin"});
+  const sphfem::io::CheckpointReader ck(d + "/sph/checkpoint/state.bin");
+  const auto meta = sphfem::io::read_checkpoint_meta(ck);
+  const auto summary = nlohmann::json::parse(read_bytes(d + "/summary.json"))["sph"];
+  EXPECT_EQ(meta["time_s"], summary["end_time_s"]);
+  EXPECT_EQ(meta["step"], summary["n_steps"]);
+}
+
+namespace {
+
+/// Starts the short Taylor bar, waits for `rows` history rows, sends `signals` (in a burst), and
+/// returns the exit code.
+int interrupt_run(const std::string& d, const std::vector<int>& signals, std::size_t rows)
+{
+  fs::remove_all(d);
+  auto args = short_taylor("sph", true);
+  args.insert(args.end(), {"--out", d, "--threads", "1"});
+  const pid_t pid = spawn(args, d + ".log");
+  EXPECT_TRUE(wait_for_lines(d + "/sph/history.csv", rows, pid)) << "the run ended before the signal";
+  for (int s : signals) {
+    kill(pid, s);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));  // standard signals do not queue
+  }
+  return wait_exit(pid);
+}
+
+/// Every output of a run directory is whole: the history rows complete, summary.json valid JSON,
+/// the .pvd and every frame it lists readable by VTK, the checkpoint (if any) valid.
+void expect_whole_files(const std::string& d)
+{
+  const std::string hist = d + "/sph/history.csv";
+  std::ifstream is(hist);
+  std::string header;
+  ASSERT_TRUE(std::getline(is, header));
+  const auto columns = std::count(header.begin(), header.end(), ',');
+  std::size_t rows = 0;
+  for (std::string line; std::getline(is, line); ++rows) EXPECT_EQ(std::count(line.begin(), line.end(), ','), columns);
+  EXPECT_GE(rows, 1u);
+  if (fs::exists(d + "/summary.json")) EXPECT_NO_THROW(nlohmann::json::parse(read_bytes(d + "/summary.json")));
+  const auto series = sphfem::compare::read_pvd(d + "/sph/frames/sph.pvd");
+  EXPECT_GE(series.files.size(), 1u);
+  for (std::size_t i = 0; i < series.files.size(); ++i) EXPECT_NO_THROW(series.read(i)) << series.files[i];
+  if (fs::exists(d + "/sph/checkpoint/state.bin"))
+    EXPECT_NO_THROW(sphfem::io::CheckpointReader(d + "/sph/checkpoint/state.bin"));
+}
+
+}  // namespace
+
+TEST(Interruption, SigintStopsWithACheckpointAndTheRestartIsBitwise)
+{
+  const std::string base = dir("signal");
+  fs::remove_all(base);
+  fs::create_directories(base);
+  ASSERT_EQ(run([&] {
+              auto a = short_taylor("sph", true);
+              a.insert(a.end(), {"--out", base + "/whole", "--threads", "1", "--quiet"});
+              return a;
+            }(),
+                base + "/whole.log"),
+            0);
+  const std::string d = base + "/interrupted";
+  EXPECT_EQ(interrupt_run(d, {SIGINT}, 4), 130) << read_bytes(d + ".log");
+  const auto summary = nlohmann::json::parse(read_bytes(d + "/summary.json"));
+  EXPECT_EQ(summary["sph"]["status"], "interrupted");
+  EXPECT_TRUE(fs::exists(d + "/sph/checkpoint/state.bin"));
+  EXPECT_NE(read_bytes(d + ".log").find("sphfem run --restart"), std::string::npos);
+  ASSERT_EQ(run({"run", "--restart", d, "--threads", "2", "--quiet"}, d + ".log"), 0) << read_bytes(d + ".log");
+  expect_same_outputs(base + "/whole", d);
+}
+
+TEST(Interruption, SigtermStopsWith143)
+{
+  const std::string d = dir("sigterm");
+  EXPECT_EQ(interrupt_run(d, {SIGTERM}, 3), 143) << read_bytes(d + ".log");
+  EXPECT_EQ(nlohmann::json::parse(read_bytes(d + "/summary.json"))["sph"]["status"], "interrupted");
+  expect_whole_files(d);
+}
+
+TEST(Interruption, SecondSignalAndKill9LeaveOnlyWholeFiles)
+{
+  // Two signals in a burst: the second exits at once (128 + SIGINT) from inside the step.
+  const std::string d2 = dir("double_sigint");
+  EXPECT_EQ(interrupt_run(d2, {SIGINT, SIGINT}, 3), 130) << read_bytes(d2 + ".log");
+  expect_whole_files(d2);
+  // kill -9 mid-run: no handler runs; the atomic writes leave whole files (a *.tmp<pid> sibling
+  // may remain, never a half-written output).
+  const std::string d9 = dir("kill9");
+  EXPECT_EQ(interrupt_run(d9, {SIGKILL}, 5), 128 + SIGKILL);
+  expect_whole_files(d9);
+}
