@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <regex>
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -75,6 +76,17 @@ std::string read_file(const std::string& path)
   return {std::istreambuf_iterator<char>(is), std::istreambuf_iterator<char>()};
 }
 
+/// Removes the temporaries (io::temporary_name: "<file>.tmp<pid>") a killed run left in DIR: the
+/// outputs themselves are whole (renamed into place), a temporary is a write that never finished.
+void remove_stale_temporaries(const std::string& dir)
+{
+  static const std::regex tmp(R"(.*\.tmp[0-9]+)");
+  std::vector<std::filesystem::path> stale;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file() && std::regex_match(e.path().filename().string(), tmp)) stale.push_back(e.path());
+  for (const auto& p : stale) std::filesystem::remove(p);
+}
+
 /// --restart DIR: the solver whose checkpoint DIR holds (--solver when both do), the scene the
 /// checkpoint ran (or the given case, which must resolve to it), after the build check.
 Scene restart_scene(RunArgs& a, RunOptions& opt)
@@ -104,6 +116,7 @@ Scene restart_scene(RunArgs& a, RunOptions& opt)
   CaseReader reader = CaseReader::from_string(opt.case_text, file, opt.overrides);
   scene = load_scene(reader);
   io::check_checkpoint_case(ck, meta, scene);  // the case reader of this build reads it the same way
+  remove_stale_temporaries(a.restart);
   if (!opt.quiet)
     fmt::print("restart: {} from {} (step {}, t = {:.6e} s)\n", a.solver, ck.path(), meta.value("step", -1L),
                meta.value("time_s", 0.0));

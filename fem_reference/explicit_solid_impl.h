@@ -580,22 +580,17 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
                scene_.manufactured.motion, std::count(mms_->driven().begin(), mms_->driven().end(), char(1)), n);
 
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
-  auto state = [&](io::StateArchive& ar) {
-    checkpoint(ar);
-    rec.checkpoint(ar);
-  };
-  LoopCheckpoints ck;
-  ck.interval = opt.checkpoint_interval;
-  ck.save = [&](const LoopPosition& p) { io::save_run_checkpoint(opt, scene_, "fem", p, sched, state); };
-  LoopPosition resume;
-  if (opt.restart) {
-    resume = io::load_run_checkpoint(opt, "fem", sched, state);
-    ck.resume = &resume;
-  } else {
-    internal_forces(false);
-    check_state(0, 0.0);
-    accelerations();
-  }
+  const io::RunCheckpoints checkpoints(
+      opt, scene_, "fem", sched,
+      [&](io::StateArchive& ar) {
+        checkpoint(ar);
+        rec.checkpoint(ar);
+      },
+      [&] {
+        internal_forces(false);
+        check_state(0, 0.0);
+        accelerations();
+      });
   mms::Errors mms_errors;
   auto write = [&](long step, double t, bool last_frame) {
     auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy_, plastic_dissipation_);
@@ -622,7 +617,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   if (!opt.restart) write(0, 0.0, false);
 
   const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-                                          write, "fem", "element-step", nc, ck);
+                                          write, "fem", "element-step", nc, checkpoints.hooks());
   rec.flush();
   // Set-up includes the constructor's deal.II mesh and geometry factors.
   const double wall = construction_s_ + std::chrono::duration<double>(clock::now() - t_start).count();

@@ -63,4 +63,34 @@ LoopPosition load_run_checkpoint(const RunOptions& opt, const std::string& solve
   return pos;
 }
 
+/// The checkpoint hooks of a solver's run() for run_step_loop. `state(ar)` saves or restores the
+/// solver and its recorder (their checkpoint() members); on a restart the constructor restores the
+/// schedule and the state and hooks() resumes the loop there, else `start()` sets up the initial
+/// state. Holds the resume position the hooks point to: keep it alive over the loop.
+class RunCheckpoints {
+ public:
+  template <class StateFn, class StartFn>
+  RunCheckpoints(const RunOptions& opt, const Scene& scene, const std::string& solver, StepSchedule& sched,
+                 StateFn state, StartFn&& start)
+  {
+    hooks_.interval = opt.checkpoint_interval;
+    hooks_.save = [&opt, &scene, solver, &sched, state](const LoopPosition& p) {
+      save_run_checkpoint(opt, scene, solver, p, sched, state);
+    };
+    if (opt.restart) {
+      resume_ = load_run_checkpoint(opt, solver, sched, state);
+      hooks_.resume = &resume_;
+    } else {
+      start();
+    }
+  }
+  RunCheckpoints(const RunCheckpoints&) = delete;
+  RunCheckpoints& operator=(const RunCheckpoints&) = delete;
+  const LoopCheckpoints& hooks() const { return hooks_; }
+
+ private:
+  LoopCheckpoints hooks_;
+  LoopPosition resume_;
+};
+
 }  // namespace sphfem::io

@@ -372,22 +372,17 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   }
 
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
-  auto state = [&](io::StateArchive& ar) {
-    checkpoint(ar);
-    rec.checkpoint(ar);
-  };
-  LoopCheckpoints ck;
-  ck.interval = opt.checkpoint_interval;
-  ck.save = [&](const LoopPosition& p) { io::save_run_checkpoint(opt, scene_, "sph", p, sched, state); };
-  LoopPosition resume;
-  if (opt.restart) {
-    resume = io::load_run_checkpoint(opt, "sph", sched, state);
-    ck.resume = &resume;
-  } else {
-    deformation_and_stress(false);
-    check_state(0, 0.0);
-    accelerations();
-  }
+  const io::RunCheckpoints checkpoints(
+      opt, scene_, "sph", sched,
+      [&](io::StateArchive& ar) {
+        checkpoint(ar);
+        rec.checkpoint(ar);
+      },
+      [&] {
+        deformation_and_stress(false);
+        check_state(0, 0.0);
+        accelerations();
+      });
   auto write = [&](long step, double t, bool last_frame) {
     auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), plastic_dissipation_);
     const auto F3 = deformation_gradient3();
@@ -411,7 +406,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   if (!opt.restart) write(0, 0.0, false);
 
   const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-                                          write, "sph", "particle-step", n, ck);
+                                          write, "sph", "particle-step", n, checkpoints.hooks());
   rec.flush();
   if (mms_) write_manufactured_state(opt.out_dir + "/sph/manufactured_final.csv");
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();

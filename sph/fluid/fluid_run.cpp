@@ -58,21 +58,16 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
   const auto t_setup = clock::now();
   const std::size_t builds0 = list_.builds();  // the constructor's: the same on a restart
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
-  auto state = [&](io::StateArchive& ar) {
-    checkpoint(ar);
-    rec.checkpoint(ar);
-  };
-  LoopCheckpoints ck;
-  ck.interval = opt.checkpoint_interval;
-  ck.save = [&](const LoopPosition& p) { io::save_run_checkpoint(opt, scene_, "sph", p, sched, state); };
-  LoopPosition resume;
-  if (opt.restart) {
-    resume = io::load_run_checkpoint(opt, "sph", sched, state);
-    ck.resume = &resume;
-  } else {
-    rec.record(true);
-    if (snapshot_due(0)) rec.snapshot();
-  }
+  const io::RunCheckpoints checkpoints(
+      opt, scene_, "sph", sched,
+      [&](io::StateArchive& ar) {
+        checkpoint(ar);
+        rec.checkpoint(ar);
+      },
+      [&] {
+        rec.record(true);
+        if (snapshot_due(0)) rec.snapshot();
+      });
 
   const LoopResult loop = run_step_loop(
       sched, rec, opt, scene_.output.progress_every, /*adaptive=*/false,
@@ -87,7 +82,7 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
                    k, sched.n_steps, time_, rec.last_total_energy(), rec.last_kinetic_energy(), max_speed(),
                    r.ns_per(n));
       },
-      [&] { return dt_; }, ck);
+      [&] { return dt_; }, checkpoints.hooks());
   rec.flush();
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();

@@ -109,3 +109,9 @@ set_tests_properties(cli.converge_first_run PROPERTIES FIXTURES_SETUP converge_s
 set_tests_properties(cli.converge_reuses_matching_level PROPERTIES FIXTURES_REQUIRED converge_study)
 set_tests_properties(cli.converge_reruns_changed_case PROPERTIES FIXTURES_REQUIRED converge_study
                      DEPENDS cli.converge_reuses_matching_level)
+# Checkpoint and restart (issue 15 item 4; tests/regression/test_checkpoint_restart.cpp runs them):
+# the case key is described, a restart without a checkpoint or a run without a case is bad input.
+sphfem_cli_test(describe_checkpoint_key 0 "output\\.checkpoint_interval +0 +s +simulated time between checkpoints"
+                describe ${OC})
+sphfem_cli_test(restart_without_checkpoint 2 "checkpoint \\./sph/checkpoint/state\\.bin: cannot be read" run --restart .)
+sphfem_cli_test(run_without_case 2 "a case file is required \\(or --restart DIR\\)" run --max-steps 1)

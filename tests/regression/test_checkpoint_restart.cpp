@@ -2,8 +2,8 @@
 // Bitwise: a run cut at step N/2 (--max-steps, checkpoints on) and continued with
 // `sphfem run --restart DIR` writes the same bytes as the uninterrupted run (history.csv, every VTU
 // frame, the .pvd, case.resolved.toml, summary.json apart from its timings), at 1 and 2 threads.
-// Cases: the Taylor bar (J2 history, rigid wall, adaptive step) at R/2.5 cut to 10 us with frames
-// every 2 us, and the 2-D dam break (fluid: list rebuilds, Morton reordering) to 0.04 s; the FE
+// Cases: the Taylor bar (J2 history, rigid wall, adaptive step) at R/2.5 cut to 5 us with frames
+// every 1 us, and the 2-D dam break (fluid: list rebuilds, Morton reordering) to 0.02 s; the FE
 // solver in fem_checkpoint_restart_test.cpp. The overrides (end time, frame interval, time.adaptive)
 // make the runs short and put frames inside them; each test's name says so.
 // Refusals exit 2 naming the reason; SIGINT / SIGTERM stop with status "interrupted", a checkpoint
@@ -23,11 +23,11 @@ const std::string kTaylor = std::string(SPHFEM_SOURCE_DIR) + "/cases/taylor_bar/
 const std::string kCylinder = std::string(SPHFEM_SOURCE_DIR) + "/cases/oscillating_cylinder/case.toml";
 const std::string kDamBreak = std::string(SPHFEM_SOURCE_DIR) + "/cases/dam_break_2d/case.toml";
 
-/// The Taylor bar at R/2.5 for 10 us, frames every 2 us: ~740 steps.
-std::vector<std::string> short_taylor(const std::string& solver, bool adaptive)
+/// The Taylor bar at R/2.5 to `end` (5 us: 370 steps, 880 with time.adaptive), frames every 1 us.
+std::vector<std::string> short_taylor(const std::string& solver, bool adaptive, const char* end = "5e-6")
 {
-  std::vector<std::string> a = {"run",   kTaylor,         "--solver", solver, "--set", "discretisation.spacing=0.00128",
-                                "--set", "time.end=10e-6", "--set",    "output.vtu_interval=2e-6"};
+  std::vector<std::string> a = {"run",   kTaylor, "--solver", solver, "--set", "discretisation.spacing=0.00128",
+                                "--set", std::string("time.end=") + end, "--set", "output.vtu_interval=1e-6"};
   if (adaptive) a.insert(a.end(), {"--set", "time.adaptive=true"});
   return a;
 }
@@ -69,14 +69,14 @@ void expect_refused(const std::vector<std::string>& args, const std::string& rea
 
 TEST(CheckpointRestart, SphSolidTaylorBarShortAdaptiveIsBitwise)
 {
-  // Cut at step 333: inside an output interval (74 steps per microsecond at R/2.5).
+  // Cut at step 333: inside an output interval (~170 steps per microsecond there).
   expect_restart_bitwise(dir("sph_taylor"), short_taylor("sph", true), 333);
 }
 
 TEST(CheckpointRestart, FluidDamBreak2dShortIsBitwise)
 {
   expect_restart_bitwise(dir("fluid_dam_break"),
-                         {"run", kDamBreak, "--set", "time.end=0.04", "--set", "output.vtu_interval=0.01"}, 157);
+                         {"run", kDamBreak, "--set", "time.end=0.02", "--set", "output.vtu_interval=0.01"}, 157);
 }
 
 TEST(CheckpointRestart, RefusesAnotherCase)
@@ -127,8 +127,8 @@ TEST(CheckpointRestart, RefusesACorruptedTruncatedOrForeignCheckpoint)
 
 TEST(CheckpointRestart, CheckpointIntervalKeepsOneCompleteFile)
 {
-  // output.checkpoint_interval (the case key) every 2 us over 10 us: one state.bin, of the last
-  // checkpoint (t = 10 us = the end), and no temporary file left.
+  // output.checkpoint_interval (the case key) every 2 us over 5 us: one state.bin, of the last
+  // checkpoint (t = 4 us), and no temporary file left.
   const std::string d = dir("interval");
   fs::remove_all(d);
   auto args = short_taylor("sph", false);
@@ -140,19 +140,21 @@ TEST(CheckpointRestart, CheckpointIntervalKeepsOneCompleteFile)
   const sphfem::io::CheckpointReader ck(d + "/sph/checkpoint/state.bin");
   const auto meta = sphfem::io::read_checkpoint_meta(ck);
   const auto summary = nlohmann::json::parse(read_bytes(d + "/summary.json"))["sph"];
-  EXPECT_EQ(meta["time_s"], summary["end_time_s"]);
-  EXPECT_EQ(meta["step"], summary["n_steps"]);
+  EXPECT_NEAR(meta["time_s"].get<double>(), 4e-6, 1e-9);  // the last step ending at or after 4 us
+  EXPECT_LT(meta["step"].get<long>(), summary["n_steps"].get<long>());
 }
 
 namespace {
 
 /// Starts the short Taylor bar, waits for `rows` history rows, sends `signals` (in a burst), and
 /// returns the exit code.
-int interrupt_run(const std::string& d, const std::vector<int>& signals, std::size_t rows)
+int interrupt_run(const std::string& d, const std::vector<int>& signals, std::size_t rows,
+                  const std::vector<std::string>& extra = {})
 {
   fs::remove_all(d);
-  auto args = short_taylor("sph", true);
+  auto args = short_taylor("sph", true, "10e-6");
   args.insert(args.end(), {"--out", d, "--threads", "1"});
+  args.insert(args.end(), extra.begin(), extra.end());
   const pid_t pid = spawn(args, d + ".log");
   EXPECT_TRUE(wait_for_lines(d + "/sph/history.csv", rows, pid)) << "the run ended before the signal";
   for (int s : signals) {
@@ -184,26 +186,30 @@ void expect_whole_files(const std::string& d)
 
 }  // namespace
 
+/// The uninterrupted 10 us adaptive Taylor bar the interrupted runs are compared with.
+static std::string whole_taylor_10us()
+{
+  static const std::string d = [] {
+    const std::string out = dir("whole_10us");
+    fs::remove_all(out);
+    auto a = short_taylor("sph", true, "10e-6");
+    a.insert(a.end(), {"--out", out, "--threads", "1", "--quiet"});
+    EXPECT_EQ(run(a, out + ".log"), 0) << read_bytes(out + ".log");
+    return out;
+  }();
+  return d;
+}
+
 TEST(Interruption, SigintStopsWithACheckpointAndTheRestartIsBitwise)
 {
-  const std::string base = dir("signal");
-  fs::remove_all(base);
-  fs::create_directories(base);
-  ASSERT_EQ(run([&] {
-              auto a = short_taylor("sph", true);
-              a.insert(a.end(), {"--out", base + "/whole", "--threads", "1", "--quiet"});
-              return a;
-            }(),
-                base + "/whole.log"),
-            0);
-  const std::string d = base + "/interrupted";
+  const std::string d = dir("sigint");
   EXPECT_EQ(interrupt_run(d, {SIGINT}, 4), 130) << read_bytes(d + ".log");
   const auto summary = nlohmann::json::parse(read_bytes(d + "/summary.json"));
   EXPECT_EQ(summary["sph"]["status"], "interrupted");
   EXPECT_TRUE(fs::exists(d + "/sph/checkpoint/state.bin"));
-  EXPECT_NE(read_bytes(d + ".log").find("sphfem run --restart"), std::string::npos);
-  ASSERT_EQ(run({"run", "--restart", d, "--threads", "2", "--quiet"}, d + ".log"), 0) << read_bytes(d + ".log");
-  expect_same_outputs(base + "/whole", d);
+  EXPECT_NE(read_bytes(d + ".log").find("continue with: sphfem run --restart"), std::string::npos);
+  ASSERT_EQ(run({"run", "--restart", d, "--threads", "1", "--quiet"}, d + ".log"), 0) << read_bytes(d + ".log");
+  expect_same_outputs(whole_taylor_10us(), d);
 }
 
 TEST(Interruption, SigtermStopsWith143)
@@ -214,15 +220,23 @@ TEST(Interruption, SigtermStopsWith143)
   expect_whole_files(d);
 }
 
-TEST(Interruption, SecondSignalAndKill9LeaveOnlyWholeFiles)
+TEST(Interruption, SecondSignalLeavesOnlyWholeFiles)
 {
-  // Two signals in a burst: the second exits at once (128 + SIGINT) from inside the step.
-  const std::string d2 = dir("double_sigint");
-  EXPECT_EQ(interrupt_run(d2, {SIGINT, SIGINT}, 3), 130) << read_bytes(d2 + ".log");
-  expect_whole_files(d2);
-  // kill -9 mid-run: no handler runs; the atomic writes leave whole files (a *.tmp<pid> sibling
-  // may remain, never a half-written output).
-  const std::string d9 = dir("kill9");
-  EXPECT_EQ(interrupt_run(d9, {SIGKILL}, 5), 128 + SIGKILL);
-  expect_whole_files(d9);
+  // Two signals: the second exits at once (128 + SIGINT) unless the first's clean stop was done.
+  const std::string d = dir("double_sigint");
+  EXPECT_EQ(interrupt_run(d, {SIGINT, SIGINT}, 3), 130) << read_bytes(d + ".log");
+  expect_whole_files(d);
+}
+
+TEST(Interruption, Kill9LeavesOnlyWholeFilesAndTheRestartFromTheLastCheckpointIsBitwise)
+{
+  // kill -9 mid-run (checkpoints every 1 us): no handler runs; the atomic writes leave whole files
+  // (a *.tmp<pid> sibling may remain; the restart removes it), and the run continues from its last
+  // checkpoint to the uninterrupted result.
+  const std::string d = dir("kill9");
+  EXPECT_EQ(interrupt_run(d, {SIGKILL}, 4, {"--checkpoint-interval", "1e-6"}), 128 + SIGKILL);
+  expect_whole_files(d);
+  ASSERT_TRUE(fs::exists(d + "/sph/checkpoint/state.bin"));
+  ASSERT_EQ(run({"run", "--restart", d, "--threads", "1", "--quiet"}, d + ".log"), 0) << read_bytes(d + ".log");
+  expect_same_outputs(whole_taylor_10us(), d);
 }

@@ -154,7 +154,9 @@ Trace run_split(bool adaptive, long stop_at, const Trace* resume = nullptr)
       },
       [](long, double, const LoopResult&) {}, [&] { return 0.3 / (1.0 + 0.05 * static_cast<double>(state)); }, ck);
   EXPECT_EQ(r.status, stop_at > 0 ? "interrupted" : "completed");
-  if (stop_at > 0) EXPECT_EQ(r.steps_done, stop_at);
+  if (stop_at > 0) {
+    EXPECT_EQ(r.steps_done, stop_at);
+  }
   return tr;
 }
 
