@@ -108,8 +108,14 @@ Scene restart_scene(RunArgs& a, RunOptions& opt)
   opt.overrides = meta["overrides"].get<std::vector<std::string>>();
   const std::string file = meta["case_file"].get<std::string>();
   Scene scene;
-  if (!a.case_file.empty()) {
-    scene = load_scene(a.case_file, opt.overrides);
+  if (!a.case_file.empty()) {  // with the checkpoint's --set overrides, it must be the same case
+    try {
+      scene = load_scene(a.case_file, opt.overrides);
+    } catch (const CaseError& e) {
+      throw CaseError(fmt::format("checkpoint {}: of another case: {} (with the checkpoint's overrides) does not read "
+                                  "as the case {}: {}",
+                                  ck.path(), a.case_file, file, e.what()));
+    }
     io::check_checkpoint_case(ck, meta, scene);
   }
   // Read again from the text the checkpoint ran: the same parse, the same scene, bit for bit.

@@ -81,10 +81,19 @@ TEST(CheckpointRestart, FluidDamBreak2dShortIsBitwise)
 
 TEST(CheckpointRestart, RefusesAnotherCase)
 {
-  const std::string d = checkpointed_run();
-  expect_refused({"run", kTaylor, "--restart", d, "--quiet"}, "of another case: .*discretisation\\.spacing|of another case",
-                 dir("refuse_case.log"));
-  expect_refused({"run", kCylinder, "--restart", d, "--quiet"}, "of another case", dir("refuse_case2.log"));
+  // The case file given with --restart (read with the checkpoint's overrides) must resolve to the
+  // checkpoint's case: the Taylor bar with another yield stress, and another case, are refused.
+  const std::string d = tamper_copy("other_case");
+  const std::string other = dir("other_case.toml");
+  std::string text = read_bytes(kTaylor);
+  const std::size_t at = text.find("yield_stress = 0.4e9");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 20, "yield_stress = 0.5e9");
+  std::ofstream(other) << text;
+  expect_refused({"run", other, "--restart", d, "--quiet"}, "of another case: .*yield_stress", d + ".log");
+  expect_refused({"run", kCylinder, "--restart", d, "--quiet"}, "of another case", d + ".log");
+  // The same case file continues.
+  EXPECT_EQ(run({"run", kTaylor, "--restart", d, "--quiet"}, d + ".log"), 0) << read_bytes(d + ".log");
 }
 
 TEST(CheckpointRestart, RefusesACorruptedTruncatedOrForeignCheckpoint)
