@@ -23,6 +23,10 @@
 
 #include "sph/neighbour_search.h"
 
+namespace sphfem::io {
+class StateArchive;
+}
+
 namespace sphfem::sph::fluid {
 
 /// Axis-aligned box with optional periodicity per axis (minimum-image convention).
@@ -97,6 +101,9 @@ class NeighbourList {
   std::size_t n_partners() const { return n_partners_; }
   BoundaryRows boundary_rows() const { return boundary_; }
   std::size_t bytes() const;
+  /// Saves or restores the rows, radius and build count (fluid_checkpoint.cpp); the work arrays are
+  /// refilled by the next build.
+  void checkpoint(io::StateArchive& ar);
 
  private:
   /// The cell grid of one build: cells of edge >= r_list / 2, periodic axes tiled exactly.

@@ -172,3 +172,9 @@ sphfem_cli_test(summary_support_reaction_impulse 0
                 run ${OC} --max-steps 20 --out summary_supported)
 sphfem_cli_test(summary_free_body_drift 0 "sph: completed.*momentum drift [0-9.e+-]+, angular momentum drift"
                 run ${OC} --max-steps 20 "--set" "boundary.fixed=[]" --out summary_free)
+# Checkpoint and restart (issue 15 item 4; tests/regression/test_checkpoint_restart.cpp runs them):
+# the case key is described, a restart without a checkpoint or a run without a case is bad input.
+sphfem_cli_test(describe_checkpoint_key 0 "output\\.checkpoint_interval +0 +s +simulated time between checkpoints"
+                describe ${OC})
+sphfem_cli_test(restart_without_checkpoint 2 "checkpoint \\./sph/checkpoint/state\\.bin: cannot be read" run --restart .)
+sphfem_cli_test(run_without_case 2 "a case file is required \\(or --restart DIR\\)" run --max-steps 1)
