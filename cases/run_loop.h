@@ -31,20 +31,34 @@ inline double process_cpu_seconds()
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-/// Steps of a run: output intervals of whole steps. The stable step is shortened so that outputs
-/// land on whole steps, dt = interval / ceil(interval / dt_stable) <= dt_stable; with
-/// time.adaptive the solver's current stable step is taken again at the start of every interval.
+/// Steps of a run and the step controller's state. Outputs land exactly on the interval ends
+/// t_out = i * output.interval (and on time.end): within an interval the step is the stable step
+/// shortened so that a whole number of steps reaches t_out,
+///   dt = remaining / ceil(remaining / dt_stable) <= dt_stable (1e-3 relative slack, kPlanSlack),
+/// a plan (start time, step, count) kept while the stable step still needs the same number of
+/// steps to t_out and re-made from the current time when it does not, so the steps stay smooth
+/// and a constant stable step gives the fixed schedule t = t_start + j dt bit for bit. Leap-frog in
+/// kick-drift-kick form (Eq. 12) takes a variable dt step by step. Fixed-step runs (the fluid,
+/// time.step) are the variable run with a constant stable step: per_output and n_steps exact.
+/// The state is plain data so that a restart can store and restore it (issue 15, branch robust).
 struct StepSchedule {
-  double dt = 0.0;          ///< the current step
+  double dt = 0.0;          ///< the current (last planned) step
   double interval = 0.0;    ///< output.interval [s]
   double end_time = 0.0;    ///< time.end [s]
-  long per_output = 1;      ///< steps per output interval (current)
-  long n_steps = 0;         ///< steps to the end at the current dt (exact unless adaptive)
+  long per_output = 1;      ///< steps per output interval at the initial stable step
+  long n_steps = 0;         ///< steps to the end at the current dt (exact for a constant stable step)
   long max_steps = -1;      ///< stop after this many steps (-1: none)
   /// The energy blow-up check (kEnergyBlowUp). Off for manufactured runs (scene.manufactured):
   /// the source does work on the body, so E(t) - E(0) is not an error there (the NaN and
   /// det F checks of the solvers' steps stay).
   bool energy_check = true;
+  // Controller state inside the current interval (the plan).
+  double plan_start = 0.0;  ///< time the plan started from
+  long plan_steps = 0;      ///< steps the plan takes from plan_start to the interval end
+  long plan_done = 0;       ///< steps of the plan taken
+
+  /// Relative excess of the planned step over the current stable step that keeps the plan.
+  static constexpr double kPlanSlack = 1e-3;
 
   static StepSchedule make(double dt_stable, double output_interval, double end_time, long max_steps)
   {
@@ -52,16 +66,52 @@ struct StepSchedule {
     s.interval = output_interval;
     s.end_time = end_time;
     s.max_steps = max_steps;
-    s.retime(dt_stable, 0.0, 0);
+    s.per_output = std::max(1L, static_cast<long>(std::ceil(output_interval / dt_stable - 1e-9)));
+    s.dt = output_interval / static_cast<double>(s.per_output);
+    s.estimate_steps(0.0, 0);
     return s;
   }
-  /// New stable step at time t after `done` steps.
-  void retime(double dt_stable, double t, long done)
+  /// Steps to the end at the current dt after `done` steps at time t (progress lines).
+  void estimate_steps(double t, long done)
   {
-    per_output = std::max(1L, static_cast<long>(std::ceil(interval / dt_stable - 1e-9)));
-    dt = interval / static_cast<double>(per_output);
     n_steps = done + static_cast<long>(std::ceil((end_time - t) / dt - 1e-9));
     if (max_steps >= 0) n_steps = std::min(n_steps, max_steps);
+  }
+  /// Steps needed from t to t_out at the stable step dt_stable.
+  static long steps_to(double remaining, double dt_stable)
+  {
+    return std::max(1L, static_cast<long>(std::ceil(remaining / dt_stable - 1e-9)));
+  }
+  /// Starts the interval [t0, t_out] (t0 = the previous interval end); `nominal` its length.
+  void begin_interval(double t0, double nominal, double dt_stable)
+  {
+    plan_start = t0;
+    plan_steps = steps_to(nominal, dt_stable);
+    plan_done = 0;
+    dt = nominal / static_cast<double>(plan_steps);
+  }
+  /// The end time of the next step from t towards t_out at the stable step dt_stable; sets dt.
+  /// The last step of an interval ends on t_out exactly.
+  double next(double t, double t_out, double dt_stable)
+  {
+    // Keep the plan while its step is within kPlanSlack of the stable step and the stable step does
+    // not allow fewer steps to t_out; otherwise re-plan. The slack (0.1 %, far inside the solvers'
+    // safety factors) stops a stable step hovering at interval / n from splitting the last step of
+    // an interval in two (a cylinder at 0.16 m did: 2.5e-3 s steps with a 1.25e-3 s pair).
+    const long left = steps_to(t_out - t, dt_stable);
+    if (dt > dt_stable * (1.0 + kPlanSlack) || left < plan_steps - plan_done) {  // re-plan from now
+      plan_start = t;
+      plan_steps = left;
+      plan_done = 0;
+      dt = (t_out - t) / static_cast<double>(left);
+    }
+    return planned(t_out);
+  }
+  /// The next step of the current plan (a fixed step: no re-planning).
+  double planned(double t_out)
+  {
+    ++plan_done;
+    return plan_done == plan_steps ? t_out : plan_start + static_cast<double>(plan_done) * dt;
   }
 };
 
@@ -73,6 +123,7 @@ struct LoopResult {
   double time = 0.0;        ///< time reached [s]
   double dt_first = 0.0;    ///< first step [s]
   double dt_min = 0.0;      ///< smallest step taken [s]
+  double dt_max = 0.0;      ///< largest step taken [s]
   double step_s = 0.0;      ///< wall time in the steps
   double step_cpu_s = 0.0;  ///< process CPU time in the steps (all threads)
   double output_s = 0.0;    ///< wall time in the outputs
@@ -92,38 +143,47 @@ struct LoopResult {
 /// and checks the state (throws InstabilityError naming step, time, particle/element and
 /// quantity); `output(k, t)` records the outputs at the end of every interval and at the last
 /// step; `progress(k, t, result)` prints a line every `progress_every` steps unless quiet;
-/// `stable_dt()` is asked at the start of every interval when `adaptive`. The recorder supplies
-/// energy_error(), last_total_energy() and initial_energy(). An instability ends the loop with
-/// status "unstable": the outputs recorded so far stay.
+/// `stable_dt()` is the solver's stable step of its current state: asked before every step when
+/// `variable` (the solid solvers: docs/method.md, "Time step"), at every interval start otherwise
+/// (a fixed step: the fluid). The recorder supplies energy_error(), last_total_energy() and
+/// initial_energy(). An instability ends the loop with status "unstable": the outputs recorded
+/// so far stay.
 template <class Recorder, class StepFn, class OutputFn, class ProgressFn, class StableDtFn>
 LoopResult run_step_loop(StepSchedule& sched, const Recorder& rec, const RunOptions& opt, long progress_every,
-                         bool adaptive, StepFn&& step, OutputFn&& output, ProgressFn&& progress,
+                         bool variable, StepFn&& step, OutputFn&& output, ProgressFn&& progress,
                          StableDtFn&& stable_dt)
 {
   using clock = std::chrono::steady_clock;
   LoopResult r;
-  r.dt_first = r.dt_min = sched.dt;
   long k = 0;
-  double t0_interval = 0.0;
+  double t = 0.0;
+  const auto done = [&] { return (sched.max_steps >= 0 && k >= sched.max_steps) || !(t < sched.end_time); };
   try {
-    for (long interval = 1; k < sched.n_steps; ++interval) {
-      if (adaptive && interval > 1) {
-        sched.retime(stable_dt(), t0_interval, k);
-        r.dt_min = std::min(r.dt_min, sched.dt);
-      }
-      for (long j = 1; j <= sched.per_output && k < sched.n_steps; ++j) {
+    for (long interval = 1; !done(); ++interval) {
+      // Interval ends land exactly on interval * output.interval, and the last on time.end (an end
+      // within 1e-9 intervals of a multiple, 80 * 1e-6 against 80e-6, is that multiple).
+      const double t_nominal = static_cast<double>(interval) * sched.interval;
+      const bool last = t_nominal > sched.end_time - 1e-9 * sched.interval;
+      const double t_out = last ? sched.end_time : t_nominal;
+      const double nominal = last && t_nominal != sched.end_time ? t_out - t : sched.interval;
+      const double dt_interval = stable_dt();
+      sched.begin_interval(t, nominal, dt_interval);
+      while (t < t_out && !(sched.max_steps >= 0 && k >= sched.max_steps)) {
+        const double t_new = variable ? sched.next(t, t_out, stable_dt()) : sched.planned(t_out);
+        const double dt = sched.dt;
         ++k;
-        // Interval ends land exactly on interval * output.interval.
-        const double t = j == sched.per_output ? static_cast<double>(interval) * sched.interval
-                                               : t0_interval + static_cast<double>(j) * sched.dt;
         const auto t0 = clock::now();
         const double c0 = process_cpu_seconds();
-        step(k, t, sched.dt);
+        step(k, t_new, dt);
         r.step_s += std::chrono::duration<double>(clock::now() - t0).count();
         r.step_cpu_s += process_cpu_seconds() - c0;
+        if (k == 1) r.dt_first = r.dt_min = r.dt_max = dt;
+        r.dt_min = std::min(r.dt_min, dt);
+        r.dt_max = std::max(r.dt_max, dt);
         r.steps_done = k;
-        r.time = t;
-        if (j == sched.per_output || k == sched.n_steps) {
+        r.time = t = t_new;
+        if (variable) sched.estimate_steps(t, k);
+        if (t == t_out || done()) {
           const auto t1 = clock::now();
           output(k, t);
           r.output_s += std::chrono::duration<double>(clock::now() - t1).count();
@@ -133,9 +193,8 @@ LoopResult run_step_loop(StepSchedule& sched, const Recorder& rec, const RunOpti
                                                k, t, rec.last_total_energy(), rec.initial_energy(),
                                                100 * rec.energy_error(), 100 * kEnergyBlowUp));
         }
-        if (!opt.quiet && (k % progress_every == 0 || k == sched.n_steps)) progress(k, t, r);
+        if (!opt.quiet && (k % progress_every == 0 || done())) progress(k, t, r);
       }
-      t0_interval = static_cast<double>(interval) * sched.interval;
     }
   } catch (const InstabilityError& e) {
     r.status = "unstable";
@@ -157,18 +216,20 @@ auto progress_line(const char* label, const char* unit, const StepSchedule& sche
 }
 
 /// The solid solvers' loop: `solver.advance(k, t, dt)` (a step and its state check),
-/// `solver.current_stable_dt()` for time.adaptive, the scene's progress cadence.
+/// `solver.current_stable_dt()` before every step (the stable step of the state its last stress
+/// pass saw: docs/method.md, "Time step"), the scene's progress cadence.
 template <class Solver, class Recorder, class OutputFn>
 LoopResult run_solid_steps(Solver& solver, StepSchedule& sched, const Recorder& rec, const RunOptions& opt,
-                           long progress_every, bool adaptive, OutputFn&& write, const char* label, const char* unit,
+                           long progress_every, OutputFn&& write, const char* label, const char* unit,
                            std::size_t units)
 {
   return run_step_loop(
-      sched, rec, opt, progress_every, adaptive, [&](long k, double t, double dt) { solver.advance(k, t, dt); },
+      sched, rec, opt, progress_every, true, [&](long k, double t, double dt) { solver.advance(k, t, dt); },
       write, progress_line(label, unit, sched, rec, units), [&] { return solver.current_stable_dt(); });
 }
 
-/// Smallest principal stretch of F, sqrt of the smallest eigenvalue of C = F^T F (time.adaptive).
+/// Smallest principal stretch of F, sqrt of the smallest eigenvalue of C = F^T F (diagnostics and tests
+/// of the stable-step bounds, materials/wave_speed.h).
 template <class Mat>
 double smallest_stretch(const Mat& F)
 {
@@ -189,6 +250,7 @@ inline void add_loop_fields(nlohmann::json& j, const LoopResult& r, double wall_
   j["threads"] = omp_get_max_threads();
   j["dt_s"] = r.dt_first;
   j["dt_min_s"] = r.dt_min;
+  j["dt_max_s"] = r.dt_max;
 }
 
 }  // namespace sphfem

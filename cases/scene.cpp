@@ -18,11 +18,23 @@ Scene load_scene(const std::string& path, const std::vector<std::string>& overri
 
 namespace {
 
-/// [time] keys common to solids and fluids.
-void read_time_keys(CaseReader& r, Scene& s)
+/// [time] keys common to solids and fluids. time.courant is optional (issue 13): each solver has
+/// one default safety factor (docs/method.md, "Time step"); the fluid's is resolved here
+/// (kFluidCourant), a solid scene keeps 0 = "the solver's default" (SPH sph::kSphCourant, FE
+/// fem::kFemCourant), so a case file names it only to override it (studies, a stated physical reason).
+void read_time_keys(CaseReader& r, Scene& s, bool fluid)
 {
   s.time.end = r.real("time.end", "s", "end time", Range::positive());
-  s.time.courant = r.real("time.courant", "-", "Courant number alpha of Eq. (13)", Range::open_closed(0.0, 1.0));
+  s.time.courant =
+      fluid ? r.real_or("time.courant", kFluidCourant, "-",
+                        "safety factor alpha of the acoustic limit of Eq. (13), dt <= alpha h / c0 (default: the "
+                        "fluid solver's)",
+                        Range::open_closed(0.0, 1.0))
+            : r.real_or("time.courant", 0.0, "-",
+                        "safety factor alpha of the solver's stable step from the current state, every step "
+                        "(docs/method.md, Time step); absent: the solver's default (SPH 0.5 of the operator's "
+                        "linear limit beta h0 / c_L, FE 0.5 of min_e l_e / c_e); an override for studies",
+                        Range::open_closed(0.0, 1.0));
 }
 
 /// [output] keys common to solids and fluids.
@@ -134,7 +146,7 @@ void load_fluid_keys(CaseReader& r, Scene& s)
   s.gravity = r.vec3_or("body.gravity", {0, 0, 0}, "m/s^2", "gravitational acceleration g of Eq. (10)");
 
   // Time (same keys as solids).
-  read_time_keys(r, s);
+  read_time_keys(r, s, true);
   if (f.damping_rate > 0.0)
     f.damping_until = r.real_or("fluid.damping_until", s.time.end, "s", "the settling damping acts for t < this",
                                 Range::non_negative());
@@ -302,13 +314,10 @@ Scene load_scene(CaseReader& r)
   s.gravity = r.vec3_or("body.gravity", {0, 0, 0}, "m/s^2", "gravitational acceleration g of Eq. (10)");
 
   // Time
-  read_time_keys(r, s);
-  s.time.adaptive = r.boolean_or("time.adaptive", false,
-                                 "re-evaluate Eq. (13) every output interval with the current smallest principal "
-                                 "stretch (large compression: impacts)");
+  read_time_keys(r, s, false);
   s.time.step = r.real_or("time.step", 0.0, "s",
-                          "fixed step overriding Eq. (13), for stability studies; rounded down to divide output.interval "
-                          "(0: the time.courant rule)",
+                          "fixed step overriding the stable-step rule, for stability studies; rounded down to divide "
+                          "output.interval (0: the time.courant rule)",
                           Range::non_negative());
 
   // Output
@@ -361,7 +370,7 @@ NodeSet<dim> build_node_set(const Scene& s)
   return ns;
 }
 
-double stable_time_step(const Scene& s, double min_edge_length, double wave_speed)
+double stable_time_step(const Scene& s, double min_edge_length, double wave_speed, double default_courant)
 {
   const double bound = min_edge_length / wave_speed;  // Eq. (13) with alpha = 1, the case file's largest
   if (s.time.step > 0.0) {
@@ -370,7 +379,7 @@ double stable_time_step(const Scene& s, double min_edge_length, double wave_spee
                  s.time.step, bound, s.time.step / bound);
     return s.time.step;
   }
-  return s.time.courant * bound;
+  return (s.time.courant > 0.0 ? s.time.courant : default_courant) * bound;
 }
 
 template <int dim>

@@ -52,15 +52,13 @@ struct Scene {
 
   struct Time {
     double end = 0.0;      ///< [s]
-    double courant = 0.0;  ///< alpha of Eq. (13), in (0, 1]
+    /// Safety factor alpha of the stable step, in (0, 1]; 0 (absent, solids): the solver's default
+    /// (docs/method.md, "Time step"). Fluids: resolved to kFluidCourant when absent.
+    double courant = 0.0;
     /// Fixed time step [s] overriding Eq. (13) when > 0 (stability studies probe beyond alpha = 1;
     /// solids only). stable_time_step() returns it, with a warning when it exceeds l / c; the
     /// solvers then round it down so that output.interval is a whole number of steps.
     double step = 0.0;
-    /// Re-evaluate Eq. (13) from the current configuration at the start of every output interval:
-    /// l becomes l_min times the smallest principal stretch over the particles / Gauss points
-    /// (never above the reference value). For impacts, whose cells shrink many-fold (Taylor bar).
-    bool adaptive = false;
   } time;
 
   struct Output {
@@ -140,12 +138,17 @@ Scene load_scene(CaseReader& reader);
 template <int dim>
 NodeSet<dim> build_node_set(const Scene& scene);
 
-/// Eq. (13) shared by both solvers: dt = alpha * l / c, with l the smallest cell edge of the
-/// node set and c the dilatational wave speed. (The paper writes h; the smallest edge is the
-/// conservative length common to SPH and FE, so both advance with the same clock.)
-/// When time.step > 0 that fixed step is returned instead (a warning on stderr when it exceeds
-/// the alpha = 1 bound l / c).
-double stable_time_step(const Scene& scene, double min_edge_length, double wave_speed);
+/// Eq. (13) with a fixed length: dt = alpha * l / c (alpha = time.courant, or `default_courant`
+/// when the scene leaves it to the solver). The fluid (l = h0, c = c0) and the updated-Lagrangian
+/// study solver (l = smallest cell edge) use it; the solid solvers take their step from the
+/// current state every step instead (docs/method.md, "Time step": sph/stable_step.h,
+/// fem_reference/explicit_solid.h). When time.step > 0 that fixed step is returned instead (a
+/// warning on stderr when it exceeds the alpha = 1 bound l / c).
+double stable_time_step(const Scene& scene, double length, double wave_speed, double default_courant = 0.3);
+
+/// The fluid solver's default safety factor of its acoustic limit dt <= alpha h / c0 (Eq. 13; the
+/// viscous and body-force limits beside it are fixed): the 0.25 every fluid case shipped with.
+constexpr double kFluidCourant = 0.25;
 
 /// The node whose history is reported as the tip: for a cylinder the axis node of the top face;
 /// otherwise the node closest to the centre of the top face.

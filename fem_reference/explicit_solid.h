@@ -9,8 +9,13 @@
 //   Mass:  row-sum lumped, m_i = rho0 int N_i dV = rho0 NodeSet::volume[i] -- the same masses as the
 //     SPH particles (the set-up checks deal.II's int N_i dV against NodeSet::volume to 1e-12).
 //   Time:  leap-frog / central difference, Eq. (12), in kick-drift-kick form (as sph/total_lagrangian),
-//     dt from the shared rule stable_time_step(scene, nodes.min_edge_length, c), c the dilatational
-//     speed, then dt = output.interval / ceil(interval / dt) so SPH and FE frames share their times.
+//     with the element-by-element stable step of explicit FE codes from the current state, every step:
+//     dt = alpha min_e l_e / c_e, l_e = v_e / A_e,max the element's current volume over its largest
+//     face area (LS-DYNA's solid-element length; area / longest edge in 2-D), c_e = sqrt(M_tau / rho0)
+//     the current wave speed bound of its Gauss points (materials/wave_speed.h: the spatial speed, so
+//     the current length goes with it), alpha = time.courant or kFemCourant. Computed in the force pass
+//     (one max-reduction, thread-count independent). The run loop shortens it so that output times
+//     are hit exactly (cases/run_loop.h); SPH and FE keep their own clocks and share output times.
 //   Internal force:  f_a = sum_e sum_q P_q grad_X N_a(X_q) JxW_q, P from materials/ (Eq. 18) through
 //     law.evaluate(F, old, new); one std::visit per run into loops templated on the law; history is
 //     stored per Gauss point only when Law::has_history. The element loop gathers nodal positions,
@@ -104,6 +109,10 @@
 
 namespace sphfem::fem {
 
+/// Default safety factor alpha of the FE stable step min_e l_e / c_e (time.courant overrides it;
+/// measured: docs/method.md, "Time step").
+constexpr double kFemCourant = 0.5;
+
 enum class Volumetric { full, mean_dilatation };
 
 inline Volumetric parse_volumetric(const std::string& name)
@@ -177,8 +186,12 @@ class ExplicitSolid {
   const NodeSet<dim>& nodes() const { return nodes_; }
   const std::vector<std::string>& passes() const { return passes_; }
   double time_step() const { return dt_; }
-  /// The reference step scaled by the smallest principal stretch over the Gauss points (time.adaptive).
+  /// The stable step of the state of the last force pass, alpha min_e l_e / c_e (banner, "Time"),
+  /// or time.step when set. The run loop asks it before every step.
   double current_stable_dt() const;
+  /// max_e (c_e / l_e)^2 rho0 of the last force pass [Pa/m^2] (detail::CellSums::wave_rate).
+  double wave_rate_max() const { return wave_rate_max_; }
+  double courant() const { return courant_; }
   double wave_speed() const { return wave_speed_; }
   double strain_energy() const { return strain_energy_; }
   /// Node projections onto the wall so far.
@@ -218,6 +231,7 @@ class ExplicitSolid {
   std::vector<char> wall_held_;  ///< base nodes held on the wall (boundary.wall_contact = "bilateral")
   long wall_projections_ = 0;
   double dt_ = 0.0, wave_speed_ = 0.0, construction_s_ = 0.0, time_ = 0.0;
+  double courant_ = 0.0, wave_rate_max_ = 0.0;  ///< the stable step (banner, "Time")
   std::shared_ptr<const mms::Source> mms_;  ///< manufactured solution (3-D), null when off
   std::vector<Point> mms_points_;           ///< X_q for its stress errors (built only with mms_)
   std::int64_t bad_element_ = -1;

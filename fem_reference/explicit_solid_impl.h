@@ -53,8 +53,47 @@ struct CellFields {
 
 struct CellSums {
   double energy = 0.0, dissipation = 0.0;
+  /// (c_e / l_e)^2 rho0 = max_q M_tau,q / l_e^2 [Pa/m^2]: the element's stable-step rate, l_e its
+  /// current characteristic length (element_length_squared), M_tau the law's wave modulus
+  /// (materials/wave_speed.h). The stable step is alpha sqrt(rho0 / max_e wave_rate).
+  double wave_rate = 0.0;
   bool ok = true;
 };
+
+/// l_e^2 of an element in its current shape, the characteristic length of explicit FE codes for
+/// solids (LS-DYNA Theory Manual, "Time step control", solid elements: l_e = v_e / A_e,max):
+/// current volume over the largest face area in 3-D, area over the longest edge in 2-D. A face's
+/// area is taken as half the norm of its diagonals' cross product (exact for a plane quadrilateral;
+/// the projected area of a warped one). xe[i][a] = coordinate i of vertex a (lexicographic: bit 0
+/// of a is x, bit 1 y, bit 2 z); v_e the current volume (area in 2-D).
+template <int dim, int nv>
+inline double element_length_squared(const double (&xe)[dim][nv], double v_e)
+{
+  double a_max2 = 0.0;  // the largest face area (3-D) or edge length (2-D), squared
+  if constexpr (dim == 3) {
+    for (int b = 0; b < 3; ++b) {
+      const int b1 = 1 << ((b + 1) % 3), b2 = 1 << ((b + 2) % 3);
+      for (int side = 0; side < 2; ++side) {
+        const int v00 = side << b;
+        double d1[3], d2[3];
+        for (int i = 0; i < 3; ++i) {
+          d1[i] = xe[i][v00 | b1 | b2] - xe[i][v00];
+          d2[i] = xe[i][v00 | b2] - xe[i][v00 | b1];
+        }
+        const double cx = d1[1] * d2[2] - d1[2] * d2[1], cy = d1[2] * d2[0] - d1[0] * d2[2],
+                     cz = d1[0] * d2[1] - d1[1] * d2[0];
+        a_max2 = std::max(a_max2, 0.25 * (cx * cx + cy * cy + cz * cz));
+      }
+    }
+  } else {
+    const int edges[4][2] = {{0, 1}, {2, 3}, {0, 2}, {1, 3}};
+    for (const auto& e : edges) {
+      const double dx = xe[0][e[1]] - xe[0][e[0]], dy = xe[1][e[1]] - xe[1][e[0]];
+      a_max2 = std::max(a_max2, dx * dx + dy * dy);
+    }
+  }
+  return v_e * v_e / a_max2;
+}
 
 }  // namespace detail
 
@@ -136,6 +175,7 @@ template <int dim, class Law, bool mean_dilatation>
     }();
     sums.energy += W[q] * r.energy_density;
     sums.dissipation += W[q] * r.dissipation_density;
+    sums.wave_rate = std::max(sums.wave_rate, r.wave_modulus);  // / l_e^2 below (the stable step)
     double PdotF = 0.0, Psum = 0.0;
     for (int i = 0; i < dim; ++i)
       for (int k = 0; k < dim; ++k) {
@@ -186,6 +226,7 @@ template <int dim, class Law, bool mean_dilatation>
       for (int i = 0; i < dim; ++i)
         for (int k = 0; k < dim; ++k) fields->Peff[q](i, k) = T[i][k][q];
   if (!force) return sums;
+  sums.wave_rate /= detail::element_length_squared<dim, nv>(xe, v_e);  // the stable step (CellSums)
 
   // f_a = sum_q JxW_q Peff_q grad_X N_a(X_q)
   for (int i = 0; i < dim; ++i)
@@ -249,7 +290,9 @@ ExplicitSolid<dim, Law>::ExplicitSolid(const Scene& scene, const NodeSet<dim>& n
   if (scene.manufactured.enabled) setup_manufactured();
 
   wave_speed_ = std::sqrt(law_.p_wave_modulus() / scene.material.density);
-  dt_ = stable_time_step(scene, nodes.min_edge_length, wave_speed_);
+  courant_ = scene.time.courant > 0.0 ? scene.time.courant : kFemCourant;
+  internal_forces(false);  // the stable step of the initial state (the run repeats it before the first step)
+  dt_ = current_stable_dt();
 
   passes_ = {fmt::format("deformation_gradient+stress (Q1, {} Gauss points, {}; {})", nq,
                          volumetric_ == Volumetric::mean_dilatation ? "F-bar mean dilatation" : "full integration",
@@ -332,18 +375,20 @@ double ExplicitSolid<dim, Law>::element_forces(bool commit)
     updated = history_new_.data();
   }
   double* cf = cell_force_.data();
-  double energy = 0.0, dissipation = 0.0;
+  double energy = 0.0, dissipation = 0.0, wave_rate = 0.0;
   std::int64_t bad = -1;
-#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad) if (nc > detail::kParallelMin)
+#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave_rate) if (nc > detail::kParallelMin)
   for (std::size_t c = 0; c < nc; ++c) {
     const detail::CellSums r = cell_kernel<dim, Law, mean_dilatation>(
         geom_, law_, c, xc, old ? old + c * nq : nullptr, updated ? updated + c * nq : nullptr, cf + c * nv * dim,
         nullptr);
     energy += r.energy;
     dissipation += r.dissipation;
+    wave_rate = std::max(wave_rate, r.wave_rate);
     if (!r.ok) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(c));
   }
   bad_element_ = bad;
+  wave_rate_max_ = wave_rate;
   if constexpr (Law::has_history)
     if (commit) {
       std::swap(history_, history_new_);
@@ -519,12 +564,11 @@ std::vector<double> ExplicitSolid<dim, Law>::project_to_nodes(const std::vector<
 template <int dim, class Law>
 double ExplicitSolid<dim, Law>::current_stable_dt() const
 {
-  // Eq. (13) with l = l_min min_q lambda_min(F_q) over the Gauss points (the element's smallest
-  // dimension shrinks with the smallest principal stretch); never above the reference step.
-  const QuadratureFields qf = quadrature_fields();
-  double stretch = 1.0;
-  for (const auto& F3 : qf.deformation_gradient) stretch = std::min(stretch, smallest_stretch(F3));
-  return dt_ * stretch;
+  if (scene_.time.step > 0.0) return scene_.time.step;  // a fixed step (stability studies)
+  // alpha min_e l_e / c_e over the elements of the last force pass (the state x^n the next step
+  // starts from; explicit_solid.h, "Time"). Non-finite: check_state reports it; keep dt finite.
+  const double dt = courant_ * std::sqrt(scene_.material.density / wave_rate_max_);
+  return std::isfinite(dt) && dt > 0.0 ? dt : dt_;
 }
 
 template <int dim, class Law>
@@ -566,9 +610,10 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   const char* vol_name = volumetric_ == Volumetric::mean_dilatation ? "mean_dilatation" : "full";
 
   if (!opt.quiet) {
-    fmt::print("fem: {} nodes, {} Q1 elements ({} Gauss points, {}), deal.II {}, dt = {:.4e} s (Courant {}, c = "
-               "{:.4g} m/s), {} steps, {} threads\n",
-               n, nc, nq, vol_name, dealii_version(), sched.dt, scene_.time.courant, wave_speed_, sched.n_steps,
+    fmt::print("fem: {} nodes, {} Q1 elements ({} Gauss points, {}), deal.II {}, first dt = {:.4e} s (dt = alpha "
+               "min_e l_e / c_e every step, alpha = {}, c = {:.4g} m/s at F = I), about {} steps at the first dt, {} "
+               "threads\n",
+               n, nc, nq, vol_name, dealii_version(), sched.dt, courant_, wave_speed_, sched.n_steps,
                omp_get_max_threads());
     fmt::print("fem: passes: {}\n", fmt::join(passes_, " -> "));
   }
@@ -606,8 +651,8 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   const auto t_setup = clock::now();
   write(0, 0.0);
 
-  const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-                                          write, "fem", "element-step", nc);
+  const LoopResult loop =
+      run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, write, "fem", "element-step", nc);
   rec.flush();
   // Set-up includes the constructor's deal.II mesh and geometry factors.
   const double wall = construction_s_ + std::chrono::duration<double>(clock::now() - t_start).count();
@@ -617,6 +662,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   j["n_elements"] = nc;
   j["element"] = fmt::format("Q1 FESystem(FE_Q(1), {}), {}-point Gauss", dim, nq);
   j["volumetric"] = vol_name;
+  j["courant"] = courant_;
   j["ns_per_element_step"] = loop.ns_per(nc);
   j["ns_per_node_step"] = loop.ns_per(n);
   // CPU time of all threads per element-step: ns_per_element_step x threads on an idle machine,

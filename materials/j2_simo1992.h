@@ -48,6 +48,7 @@
 
 #include "materials/neo_hookean.h"
 #include "materials/tensor.h"
+#include "materials/wave_speed.h"
 
 namespace sphfem::materials {
 
@@ -107,6 +108,7 @@ class J2Plasticity {
       r.P = tau * FinvT;
       r.energy_density = 0.5 * mu_ * Bt.trace() + U;
       r.dissipation_density = 0.0;
+      r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + Bt.trace() / 3.0), norm_tr, JUp);  // wave_speed.h
       return r;
     }
     const double mu_bar = mu_ * (1.0 + Bt.trace() / 3.0);
@@ -130,7 +132,17 @@ class J2Plasticity {
     r.energy_density = 0.5 * mu_ * B.trace() + U;
     // int sigma_y(alpha) dalpha over the update, exact for linear hardening (banner).
     r.dissipation_density = (sigma_y0_ + 0.5 * H_ * (2.0 * alpha_n + kSqrt23 * dgamma)) * (kSqrt23 * dgamma);
+    // The elastic bound at the returned state (b̄e = I + B, s): the return only softens the
+    // deviatoric tangent (materials/wave_speed.h).
+    r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + B.trace() / 3.0), s.norm(), JUp);
     return r;
+  }
+
+  /// M_tau of the state (F, history at t_n) after its update (StressResponse::wave_modulus).
+  double wave_modulus(const Mat3& F, const History& old) const
+  {
+    History tmp;
+    return evaluate(F, old, tmp).wave_modulus;
   }
 
   /// f = |s| - sqrt(2/3) sigma_y(alpha) of the state (F, history): <= 0 (to rounding) after every

@@ -13,10 +13,12 @@
 // the decoupled form above is that law with a specific volumetric function.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "materials/tensor.h"
+#include "materials/wave_speed.h"
 
 namespace sphfem::materials {
 
@@ -25,6 +27,10 @@ struct StressResponse {
   Mat3 P;                     ///< first Piola-Kirchhoff stress [Pa]
   double energy_density;      ///< stored (elastic) energy per unit reference volume [J/m^3]
   double dissipation_density; ///< plastic work of this update per unit reference volume [J/m^3]
+  /// M_tau >= max_n lambda_max(q(n)), the spatial (Kirchhoff) acoustic tensor's largest eigenvalue
+  /// over directions [Pa]: rho0 c_s^2 of the current state (materials/wave_speed.h; = K + 4/3 mu at
+  /// F = I). The stable-step rules of both solid solvers read it; unused, it is optimised away.
+  double wave_modulus = 0.0;
 };
 
 /// History for laws that carry none; an empty type so elastic runs store nothing (issue 7).
@@ -74,7 +80,19 @@ class NeoHookean {
     r.P = mu_ * Jm23 * (F - (I1 / 3.0) * FinvT) + 0.5 * kappa_ * (J * J - 1.0) * FinvT;
     r.energy_density = 0.5 * mu_ * (Jm23 * I1 - 3.0) + 0.25 * kappa_ * (J * J - 1.0 - 2.0 * std::log(J));
     r.dissipation_density = 0.0;
+    // materials/wave_speed.h with b̄ = J^-2/3 F F^T: mu_bar = mu J^-2/3 I1 / 3,
+    // |s|_F^2 = mu^2 J^-4/3 (tr b^2 - I1^2 / 3), p = kappa/2 (J^2 - 1).
+    const double tr_b2 = (F * F.transpose()).squaredNorm();
+    const double s_norm = mu_ * Jm23 * std::sqrt(std::max(0.0, tr_b2 - I1 * I1 / 3.0));
+    r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * Jm23 * I1 / 3.0, s_norm, 0.5 * kappa_ * (J * J - 1.0));
     return r;
+  }
+
+  /// M_tau of the state (StressResponse::wave_modulus; materials/wave_speed.h).
+  double wave_modulus(const Mat3& F, const History& h) const
+  {
+    History tmp;
+    return evaluate(F, h, tmp).wave_modulus;
   }
 
  private:

@@ -5,10 +5,12 @@
 
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <variant>
 
 #include "materials/j2_simo1992.h"
 #include "materials/neo_hookean.h"
+#include "materials/wave_speed.h"
 
 namespace sphfem::materials {
 
@@ -38,6 +40,19 @@ inline SolidMaterial make_solid_material(const MaterialParameters& p)
 inline double dilatational_wave_speed(const SolidMaterial& m, double density)
 {
   return std::visit([density](const auto& law) { return std::sqrt(law.p_wave_modulus() / density); }, m);
+}
+
+/// Bound of the Lagrangian (reference-configuration) wave speed c_L at F from a virgin history
+/// (materials/wave_speed.h): rho0 c_L^2 <= lambda_max(C^-1) M_tau(F). The solvers evaluate the
+/// same bound per particle / Gauss point inside their stress pass with the current history.
+inline double lagrangian_wave_speed(const SolidMaterial& m, const Mat3& F, double density)
+{
+  return std::visit(
+      [&](const auto& law) {
+        typename std::decay_t<decltype(law)>::History h;
+        return std::sqrt(lagrangian_wave_modulus(F, law.wave_modulus(F, h)) / density);
+      },
+      m);
 }
 
 }  // namespace sphfem::materials

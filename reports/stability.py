@@ -2,7 +2,8 @@
 
     make_stability_figures(outputs_dir, figures_dir) -> [(title, png_path, caption), ...]
 
-Reads outputs_dir/stability/{courant_sweep,long_run,tension,jitter,hourglass}.json, written by the
+Reads outputs_dir/stability/{state_courant_sweep,courant_sweep,long_run,tension,jitter,hourglass}.json,
+written by scripts/state_courant_sweep.py (the state-based stable step's sweeps, issue 13) and the
 Stability* tests (tests/verification/test_stability.cpp, tests/verification/fem_stability.cpp,
 tests/heavy/test_stability_study.cpp) through scripts/stability.sh. A missing file gives no figure;
 a figure whose data is missing is skipped. Captions are plain text (the page escapes them) and
@@ -79,8 +80,7 @@ def courant_figure(data, figures_dir):
             notes.append(f"checkerboard bound {e['courant_hourglass_bound']:.3f}")
         rows.append(f"{_label(k, e)}: limit {e['courant_stable']:.3f}-{e['courant_unstable']:.3f}"
                     + (f" ({', '.join(notes)})" if notes else ""))
-    ax.axvline(0.3, color="k", ls="--", lw=1, label="default Courant 0.3")
-    ax.set_xlabel("Courant number alpha = dt c / l_min [-]")
+    ax.set_xlabel("Courant number alpha = dt c / l_min [-] (fixed step, reference state)")
     ax.set_ylabel("max |E - E0| / E0 (x: unstable)")
     ax.set_title("Courant-number sweep (fixed time.step, bisection)")
     ax.legend(loc="lower right")
@@ -88,6 +88,44 @@ def courant_figure(data, figures_dir):
     caption = ("Bisection on a fixed time step. Unstable: InstabilityError or energy error > bound; dotted lines "
                "mark the largest stable Courant number. " + "; ".join(rows) + ".")
     return ("Stable Courant number per solver and case", png, caption)
+
+
+def state_courant_figure(data, figures_dir):
+    """The sweeps that fix each solver's default safety factor (scripts/state_courant_sweep.py): steps
+    and energy balance against alpha, unstable runs marked, the defaults as vertical lines."""
+    keys = [k for k in sorted(data or {}) if data[k].get("probes")]
+    if not keys:
+        return None
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10.5, 4.4))
+    rows = []
+    for i, k in enumerate(keys):
+        e = data[k]
+        c = COLOURS[i % len(COLOURS)]
+        st = sorted((p["courant"], p["steps"], max(p["energy_balance_error_rel"], 1e-8)) for p in e["probes"]
+                    if p["stable"])
+        un = sorted(p["courant"] for p in e["probes"] if not p["stable"])
+        if st:
+            ax.semilogy([x[0] for x in st], [x[1] for x in st], "-o", color=c, ms=4, label=k)
+            bx.semilogy([x[0] for x in st], [x[2] for x in st], "-o", color=c, ms=4, label=k)
+        if un:
+            bx.semilogy(un, [1.0] * len(un), "x", color=c, ms=7)
+        lim = f"stable to {e['courant_stable']:g}" + (f", unstable at {e['courant_unstable']:g}"
+                                                       if e.get("courant_unstable") else " (all probed stable)")
+        rows.append(f"{k}: {lim}")
+    for a in (ax, bx):
+        a.axvline(0.5, color="k", ls="--", lw=1, label="defaults (SPH 0.5, FE 0.5)")
+        a.set_xlabel("safety factor alpha (time.courant) [-]")
+    ax.set_ylabel("steps to time.end")
+    bx.set_ylabel("energy balance error (x: unstable)")
+    ax.legend(fontsize=8)
+    ax.set_title("State-based stable step: cost")
+    bx.set_title("... and stability")
+    png = _save(fig, figures_dir, "stability_state_courant.png")
+    caption = ("Each solver takes dt = alpha x (its stable step of the current state) every step: SPH "
+               "alpha beta h0 / c_L,max, FE alpha min_e l_e / c_e (docs/method.md, Time step). Whole runs of "
+               "shipped cases; unstable = stopped (det F <= 0, energy blow-up) or energy balance above 10 %. "
+               + "; ".join(rows) + ".")
+    return ("Courant sweeps of the state-based stable step (the solvers' default safety factors)", png, caption)
 
 
 def long_run_figure(data, figures_dir):
@@ -234,7 +272,8 @@ def hourglass_figures(data, figures_dir):
 def make_stability_figures(outputs_dir, figures_dir):
     """The stability section's figures: a list of (title, png_path, caption)."""
     items = []
-    for f in (lambda: courant_figure(_load(outputs_dir, "courant_sweep") or {}, figures_dir),
+    for f in (lambda: state_courant_figure(_load(outputs_dir, "state_courant_sweep"), figures_dir),
+              lambda: courant_figure(_load(outputs_dir, "courant_sweep") or {}, figures_dir),
               lambda: long_run_figure(_load(outputs_dir, "long_run"), figures_dir),
               lambda: tension_figure(_load(outputs_dir, "tension"), figures_dir),
               lambda: jitter_figure(_load(outputs_dir, "jitter"), figures_dir)):

@@ -3,7 +3,9 @@
 # verification suite (seconds each: Courant sweeps, jitter, tension, hourglass) and of the heavy
 # suite (minutes: 100-period drift, finer Courant sweeps, Taylor bar, resolution studies) with
 # SPHFEM_STABILITY_OUT=${OUTPUTS:-outputs}/stability, where they write courant_sweep.json, long_run.json,
-# tension.json, jitter.json and hourglass.json; reports/stability.py draws them.
+# tension.json, jitter.json and hourglass.json, then scripts/state_courant_sweep.py (the solvers' stable
+# step from the current state at several safety factors on shipped cases: state_courant_sweep.json);
+# reports/stability.py draws them.
 #   scripts/stability.sh [--force] [--quick]      BUILD=dir selects the build (default build/)
 #   --quick   the verification tests only;  --force   rerun even when results exist
 # Needs the verification_tests and heavy_tests executables (make build). Results of a failing test
@@ -47,4 +49,10 @@ run_suite() {  # run_suite LABEL
 }
 run_suite verification
 [ "$QUICK" = 1 ] || run_suite heavy
+# Courant sweeps of the state-based stable step on shipped cases (issue 13): state_courant_sweep.json.
+sweep=(python3 scripts/state_courant_sweep.py --binary "$BUILD/bin/sphfem" --out "$(dirname "$OUT")")
+[ "$QUICK" = 1 ] && sweep+=(--quick)
+[ "$FORCE" = 1 ] && sweep+=(--force)
+echo "stability: Courant sweeps of the state-based stable step (${sweep[*]})"
+"${sweep[@]}" || status=1
 exit $status

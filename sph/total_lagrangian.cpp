@@ -12,6 +12,8 @@
 #include "io/atomic_file.h"
 #include "io/solid_recorder.h"
 #include "io/run_info.h"
+#include "materials/wave_speed.h"
+#include "sph/stable_step.h"
 
 namespace sphfem::sph {
 
@@ -87,7 +89,11 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
   for (int d = 0; d < dim; ++d) g_[d] = scene.gravity[d];
 
   wave_speed_ = std::sqrt(law_.p_wave_modulus() / scene.material.density);
-  dt_ = stable_time_step(scene, nodes.min_edge_length, wave_speed_);
+  // The stable step of the state (sph/stable_step.h): dt = alpha beta h0 / c_L,max every step.
+  step_factor_ = operator_step_factor<dim>(parse_kernel(scene.sph.kernel), scene.sph.smoothing_ratio);
+  courant_ = scene.time.courant > 0.0 ? scene.time.courant : kSphCourant;
+  lagrangian_modulus_max_ = law_.p_wave_modulus();  // F = I
+  dt_ = current_stable_dt();
 
   passes_ = {fmt::format("deformation_gradient+stress (Eq. 16, 18; {})", scene.material.model),
              "internal_force (Eq. 17)"};
@@ -139,8 +145,9 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
   const Point* X = nodes_.X.data();
   PaddedVec* y = weighted_displacement_.data();
   double energy = 0.0, dissipation = 0.0;
+  double wave = 0.0;  // max_a rho0 c_L^2 (the stable step, sph/stable_step.h)
   std::int64_t bad = -1;
-#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad)
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave)
   {
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) y[a].template head<dim>() = V[a] * (x[a] - X[a]);
@@ -170,11 +177,13 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
       set_stress(a, materials::restrict_plane_strain<dim>(r.P));  // Eq. (18)
       if constexpr (with_energy) energy += V[a] * r.energy_density;
       dissipation += V[a] * r.dissipation_density;
+      wave = std::max(wave, materials::lagrangian_wave_modulus(F3, r.wave_modulus));  // materials/wave_speed.h
       // Both laws return a NaN stress for det F <= 0 or a non-finite F.
       if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
     }
   }
   bad_particle_ = bad;
+  lagrangian_modulus_max_ = wave;
   if constexpr (Law::has_history)
     if (commit) {
       std::swap(history_, history_new_);
@@ -300,12 +309,12 @@ void TotalLagrangianSolid<dim, Law>::write_manufactured_state(const std::string&
 template <int dim, class Law>
 double TotalLagrangianSolid<dim, Law>::current_stable_dt() const
 {
-  // Eq. (13) with l = l_min min_a lambda_min(F_a): the particle spacing shrinks with the smallest
-  // principal stretch; never above the reference step.
-  double stretch = 1.0;
-#pragma omp parallel for schedule(static) reduction(min : stretch)
-  for (std::size_t a = 0; a < F.size(); ++a) stretch = std::min(stretch, smallest_stretch(F[a]));
-  return dt_ * stretch;
+  if (scene_.time.step > 0.0) return scene_.time.step;  // a fixed step (stability studies)
+  // dt = alpha beta h0 / c_L,max (sph/stable_step.h), c_L,max^2 = max_a rho0 c_L^2 / rho0 from
+  // the last stress pass (the state x^n the next step starts from). A non-finite state (det F <= 0
+  // somewhere) has been reported by check_state; keep the step finite until then.
+  const double c_L = std::sqrt(lagrangian_modulus_max_ / scene_.material.density);
+  return std::isfinite(c_L) && c_L > 0.0 ? courant_ * step_factor_ * kernel_.h() / c_L : dt_;
 }
 
 template <int dim, class Law>
@@ -360,10 +369,11 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   sched.energy_check = !mms_;
 
   if (!opt.quiet) {
-    fmt::print("sph: {} particles, {:.1f} neighbours per particle (h = {:.4g} m, {} kernel, {}), dt = {:.4e} s "
-               "(effective Courant dt c / l_min = {:.4g}, c = {:.4g} m/s), {} steps, {} threads\n",
+    fmt::print("sph: {} particles, {:.1f} neighbours per particle (h = {:.4g} m, {} kernel, {}), first dt = {:.4e} s "
+               "(dt = alpha beta h0 / c_L,max every step: alpha = {}, beta = {:.4g}, c = {:.4g} m/s at F = I), about "
+               "{} steps at the first dt, {} threads\n",
                n, grad_.rows.mean_row_size(), kernel_.h(), scene_.sph.kernel, scene_.sph.correction, sched.dt,
-               sched.dt * wave_speed_ / nodes_.min_edge_length, wave_speed_, sched.n_steps, omp_get_max_threads());
+               courant_, step_factor_, wave_speed_, sched.n_steps, omp_get_max_threads());
     fmt::print("sph: passes: {}\n", fmt::join(passes_, " -> "));
     if (mms_)
       fmt::print("sph: manufactured run: the energy blow-up check is off (the source does work on the body); the "
@@ -395,8 +405,8 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   const auto t_setup = clock::now();
   write(0, 0.0);
 
-  const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-                                          write, "sph", "particle-step", n);
+  const LoopResult loop =
+      run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, write, "sph", "particle-step", n);
   rec.flush();
   if (mms_) write_manufactured_state(opt.out_dir + "/sph/manufactured_final.csv");
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
@@ -407,6 +417,8 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   j["cpu_ns_per_node_step"] = loop.cpu_ns_per(n);
   j["neighbours_mean"] = grad_.rows.mean_row_size();
   j["smoothing_length_m"] = kernel_.h();
+  j["courant"] = courant_;
+  j["step_factor_beta"] = step_factor_;
   j["kernel"] = scene_.sph.kernel;
   j["correction"] = scene_.sph.correction;
   j["passes"] = passes_;

@@ -88,8 +88,14 @@ class TotalLagrangianSolid {
 
   const std::vector<std::string>& passes() const { return passes_; }
   double time_step() const { return dt_; }
-  /// The reference step scaled by the smallest principal stretch of the current F (time.adaptive).
+  /// The stable step of the state of the last stress pass, alpha beta h0 / c_L,max
+  /// (sph/stable_step.h), or time.step when set. The run loop asks it before every step.
   double current_stable_dt() const;
+  /// max_a rho0 c_L^2 over the particles at the last stress pass [Pa] (materials/wave_speed.h).
+  double lagrangian_modulus_max() const { return lagrangian_modulus_max_; }
+  /// beta of sph/stable_step.h and the safety factor alpha in use.
+  double step_factor() const { return step_factor_; }
+  double courant() const { return courant_; }
   double wave_speed() const { return wave_speed_; }
 
   // State, structure of arrays in node order.
@@ -129,6 +135,7 @@ class TotalLagrangianSolid {
   std::vector<History> history_, history_new_;
   double plastic_dissipation_ = 0.0;
   double dt_ = 0.0, wave_speed_ = 0.0;
+  double step_factor_ = 0.0, courant_ = 0.0, lagrangian_modulus_max_ = 0.0;  ///< the stable step (stable_step.h)
   std::int64_t bad_particle_ = -1;
   std::vector<std::string> passes_;
   std::optional<RigidWall<dim>> wall_;  ///< rigid_wall pass, only when scene.boundary.wall

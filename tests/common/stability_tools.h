@@ -30,6 +30,7 @@
 #include "common/test_scenes.h"
 #include "io/atomic_file.h"
 #include "sph/kernels.h"
+#include "sph/stable_step.h"
 
 namespace sphfem::stability {
 
@@ -71,6 +72,33 @@ inline Probe probe(const std::function<nlohmann::json(const Scene&, const RunOpt
   Scene base = test_support::scene_from_toml(toml, overrides);
   const double dt = courant * l_min / wave_speed(base);
   for (auto& o : fixed_step_overrides(dt, n_steps, every)) overrides.push_back(o);
+  const Scene scene = test_support::scene_from_toml(toml, overrides);
+  RunOptions opt;
+  opt.out_dir = out_dir;
+  opt.quiet = true;
+  Probe p;
+  p.courant = courant;
+  try {
+    const auto j = run(scene, opt);
+    p.energy_error = j["energy_error_rel"].get<double>();
+    p.stable = p.energy_error <= energy_bound;
+    if (!p.stable) p.message = fmt::format("energy error {:.3e} > {:.3e}", p.energy_error, energy_bound);
+  } catch (const InstabilityError& e) {
+    p.threw = true;
+    p.message = e.what();
+  }
+  return p;
+}
+
+/// A run of the state-based stable step (docs/method.md, "Time step") at safety factor `courant`
+/// (time.courant), to the case's end: unstable = throws, or energy error above `energy_bound`.
+inline Probe probe_state_rule(const std::function<nlohmann::json(const Scene&, const RunOptions&)>& run,
+                              const std::string& toml, std::vector<std::string> overrides, double courant,
+                              double energy_bound, const std::string& out_dir)
+{
+  for (const std::string o : {fmt::format("time.courant={:.17g}", courant), std::string("output.vtu=false"),
+                              std::string("output.vtu_interval=0"), std::string("output.progress_every=1000000000")})
+    overrides.push_back(o);
   const Scene scene = test_support::scene_from_toml(toml, overrides);
   RunOptions opt;
   opt.out_dir = out_dir;
@@ -224,54 +252,10 @@ double max_eigenvalue(std::vector<Point>& x, const std::vector<Point>& acc, cons
   return largest_tridiagonal_eigenvalue(alpha, beta);
 }
 
-/// Courant limit of the corrected TL-SPH force on the infinite regular lattice (the bulk), by its
-/// dispersion relation. Linearised about X, u_b = U exp(i k.X_b) gives F - I = i U (x) s(k),
-/// s(k) = sum_b g_ab sin(k.(X_b - X_a)) (the cosine part vanishes: g_ab is odd in X_b - X_a), and
-/// rho omega^2 U = [(lambda + mu) s (x) s + mu |s|^2 I] U, whose largest root is omega = c |s(k)|.
-/// So alpha_bulk = 2 / (dx max_k |s(k)|) in units of the lattice spacing dx (k scanned over
-/// [0, pi/dx]^dim, which covers the Brillouin zone by the lattice symmetries). A finite body
-/// contains the bulk modes (asymptotically, wave packets away from the surface), and its
-/// free-surface particles, with stronger corrections L_a, only add stiffer ones: alpha_crit <=
-/// alpha_bulk. Note the checkerboard k = (pi/dx, ...) has s = 0: the zero-energy mode of
-/// sph/hourglass.h.
-template <int dim>
-double bulk_courant_limit(sph::KernelType type, double smoothing_ratio, int samples = 61)
-{
-  using Vec = Eigen::Matrix<double, dim, 1>;
-  using Mat = Eigen::Matrix<double, dim, dim>;
-  const sph::Kernel<dim> kernel(type, smoothing_ratio);  // dx = 1, h = smoothing_ratio
-  const int reach = static_cast<int>(std::ceil(kernel.support())) + 1;
-  std::vector<Vec> r;  // X_b - X_a
-  std::vector<Vec> g;  // V_b grad W_b(X_a), V_b = 1
-  Eigen::Matrix<int, dim, 1> i = Eigen::Matrix<int, dim, 1>::Constant(-reach);
-  while (true) {
-    const Vec d = i.template cast<double>();
-    const double dn = d.norm();
-    if (dn > 0.0 && dn < kernel.support()) {
-      r.push_back(d);
-      g.push_back(-kernel.gradient_factor(dn) * d);  // grad W_b(X_a) = w'(r)/r (X_a - X_b)
-    }
-    int k = 0;
-    while (k < dim && ++i[k] > reach) i[k++] = -reach;
-    if (k == dim) break;
-  }
-  Mat M = Mat::Zero();  // Eq. (4): M = sum_b (X_b - X_a) (x) ghat_ab, L = M^-T
-  for (std::size_t b = 0; b < r.size(); ++b) M += r[b] * g[b].transpose();
-  const Mat L = M.inverse().transpose();
-  double best = 0.0;
-  const double pi = 3.14159265358979323846;
-  Eigen::Matrix<int, dim, 1> j = Eigen::Matrix<int, dim, 1>::Zero();
-  while (true) {
-    const Vec k = (pi / (samples - 1)) * j.template cast<double>();
-    Vec sk = Vec::Zero();
-    for (std::size_t b = 0; b < r.size(); ++b) sk += std::sin(k.dot(r[b])) * (L * g[b]);
-    best = std::max(best, sk.norm());
-    int d = 0;
-    while (d < dim && ++j[d] >= samples) j[d++] = 0;
-    if (d == dim) break;
-  }
-  return 2.0 / best;
-}
+/// Courant limit of the corrected TL-SPH force on the infinite regular lattice (the bulk), in
+/// units of the lattice spacing: sph/stable_step.h (the solver's own beta uses it). A finite body
+/// contains the bulk modes and its free-surface particles only add stiffer ones: alpha_crit <= alpha_bulk.
+using sph::bulk_courant_limit;
 
 /// Zero crossings of a sampled signal (linear interpolation).
 inline std::vector<double> zero_crossings(const std::vector<double>& t, const std::vector<double>& u)

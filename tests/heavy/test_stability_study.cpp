@@ -14,6 +14,7 @@
 
 #include "cases/initial_conditions.h"
 #include "common/stability_tools.h"
+#include "sph/stable_step.h"
 #include "common/test_scenes.h"
 #include "sph/total_lagrangian.h"
 
@@ -226,47 +227,39 @@ TEST(StabilityCourantStudy, FinerResolutionsMatchTheLinearisedLimit)
   }
 }
 
-// Plasticity: the Taylor bar at R/2.5 (J2, rigid wall, 80 us). The booked balance (kinetic +
-// elastic + plastic work) closes to 3.5 % in stable runs (the kinematic wall removes the normal
-// velocity of contacting nodes), so unstable = the solver's stop (det F <= 0, non-finite) or a
-// balance error above 10 %, three times that. The impact face is compressed ~20x axially, which
-// shortens the current spacing the TL force acts across, so the limit must lie well below the
-// elastic linearised limit at the reference state (Lanczos on the same solver), and the case
-// file's Courant number must be stable with a factor 2 of margin. Measured (session 2): limit in
-// [0.278, 0.286] against alpha_lin 2.12 at X: the usual 0.3 is unstable here
-// (cases/taylor_bar/README.md), the shipped 0.05 leaves a factor 5.6 (0.1 left 2.8).
-TEST(StabilityCourantStudy, TaylorBarCoarsePlasticLimitIsBelowTheElasticReferenceLimit)
+// Plasticity: the Taylor bar at R/2.5 (J2, rigid wall, 80 us) with the state-based stable step
+// of the SPH solid (sph/stable_step.h: dt = alpha beta h0 / c_L,max every step). The booked
+// balance (kinetic + elastic + plastic work) closes to 3.5 % in stable runs (the kinematic wall
+// removes the normal velocity of contacting nodes), so unstable = the solver's stop (det F <= 0,
+// non-finite) or a balance error above 10 %, three times that. The rule follows the compressed
+// impact face (c_L ~ c / stretch), so the limit in alpha must stay near the linear one of the
+// finite body at the reference state (the Lanczos limit over the bulk one, 0.63 for the cantilever
+// and the cylinder: courant_sweep.json), not 20x below it as with the old reference-spacing rule
+// (limit 0.28 in units of l_min / c against 2.12 at X), and the default alpha must be stable with
+// margin. Measured on the state rule: docs/method.md, "Time step".
+TEST(StabilityCourantStudy, TaylorBarCoarseStateRuleLimitIsAboveTheDefault)
 {
   const std::string toml = read_case("taylor_bar");
   const std::vector<std::string> ov = {"discretisation.spacing=0.00128"};
   const Scene scene = test_support::scene_from_toml(toml, ov);
   const NodeSet<3> nodes = build_node_set<3>(scene);
-  const auto law = std::get<materials::J2Plasticity>(materials::make_solid_material(scene.material));
-  const double linear = linear_courant_limit<3>(scene, nodes, law);
-  const double shipped = scene.time.courant;  // the case file's own
-  const double dt0 = shipped * nodes.min_edge_length / stability::wave_speed(scene);
-  const long steps = std::lround(scene.time.end / dt0);  // 80 us at the shipped Courant; fewer steps above
   auto f = [&](double a) {
-    const long n = std::lround(steps * shipped / a);
-    return stability::probe(sph::run_sph_solid<3>, toml, ov, nodes.min_edge_length, a, n, std::max(1L, n / 80), 0.1,
-                            "stability_runs/taylor_bar");
+    return stability::probe_state_rule(sph::run_sph_solid<3>, toml, ov, a, 0.1, "stability_runs/taylor_bar");
   };
-  const auto b = stability::bisect(f, shipped, 2.0 * linear, 0.01);
-  ASSERT_TRUE(b.probes[0].stable) << b.probes[0].message;
+  const auto b = stability::bisect(f, sph::kSphCourant, 2.0, 0.02);
+  ASSERT_TRUE(b.probes[0].stable) << b.probes[0].message;  // the shipped default runs 80 us
   ASSERT_FALSE(b.probes[1].stable);
-  EXPECT_LT(b.upper, 0.8 * linear);
-  EXPECT_GT(b.lower, 2.0 * shipped);  // the case file's Courant number has a factor 2 of margin
+  EXPECT_GT(b.lower, 1.1 * sph::kSphCourant);  // a margin of at least 10 % at this level
   auto j = stability::to_json(b);
   j["solver"] = "sph";
   j["dimension"] = 3;
   j["case"] = scene.name;
+  j["rule"] = "state-based (alpha beta h0 / c_L,max every step)";
   j["spacing_m"] = scene.spacing;
   j["n_nodes"] = nodes.size();
-  j["min_edge_m"] = nodes.min_edge_length;
-  j["courant_linear_reference"] = linear;
   j["energy_bound_rel"] = 0.1;
   j["end_time_s"] = scene.time.end;
-  stability::record_result("courant_sweep.json", "sph_3d_taylor_bar_dx0.00128", j);
+  stability::record_result("courant_sweep.json", "sph_3d_taylor_bar_dx0.00128_state_rule", j);
 }
 
 /// First period of the 2-D cantilever (tip zero crossings 0 and 2) at spacing dx, hourglass

@@ -1,7 +1,9 @@
 // The shared run driver (cases/run_loop.h): outputs on whole steps at exact interval ends, the
-// adaptive re-timing of time.adaptive, the energy blow-up stop, and the smallest principal stretch.
+// variable step of the solid solvers (a stable step asked before every step), the energy blow-up
+// stop, and the smallest principal stretch.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -56,26 +58,76 @@ TEST(RunLoop, FixedScheduleOutputsOnWholeStepsAndEndsOnTime)
   EXPECT_NEAR(output_times[2], 2.5, 1e-15);
 }
 
-TEST(RunLoop, AdaptiveScheduleRetimesEveryInterval)
+TEST(RunLoop, VariableStepHitsOutputTimesExactlyAndNeverExceedsTheStableStep)
 {
-  // The stable step halves every interval: 0.5, 0.25, 0.125 s -> 2 + 4 + 8 steps over 3 s.
-  auto sched = StepSchedule::make(0.5, 1.0, 3.0, -1);
+  // The stable step shrinks by 3 % a step from 0.3 s (a compressing impact face), over 3 s with
+  // outputs every second: each step is at most the stable step of the state it starts from, the
+  // outputs land on 1, 2, 3 s exactly (set, not accumulated), and the steps add up to the end.
+  auto sched = StepSchedule::make(0.3, 1.0, 3.0, -1);
   FakeRecorder rec;
-  double stable = 0.5;
+  double stable = 0.3, asked = 0.0;
   std::vector<double> dts, outputs;
+  double t_prev = 0.0;
   const LoopResult r = run_step_loop(
-      sched, rec, quiet(), 1, true, [&](long, double, double dt) { dts.push_back(dt); },
+      sched, rec, quiet(), 1, true,
+      [&](long k, double t, double dt) {
+        EXPECT_LE(dt, asked * (1.0 + StepSchedule::kPlanSlack)) << k;  // the plan's 0.1 % slack
+        EXPECT_NEAR(t - t_prev, dt, 1e-15) << k;
+        t_prev = t;
+        dts.push_back(dt);
+        stable *= 0.97;  // the state after the step
+      },
       [&](long, double t) { outputs.push_back(t); }, [](long, double, const LoopResult&) {},
-      [&] { return stable *= 0.5; });
+      [&] { return asked = stable; });
   EXPECT_EQ(r.status, "completed");
-  EXPECT_EQ(r.steps_done, 14);
-  EXPECT_DOUBLE_EQ(r.dt_first, 0.5);
-  EXPECT_DOUBLE_EQ(r.dt_min, 0.125);
   ASSERT_EQ(outputs.size(), 3u);
+  EXPECT_EQ(outputs[0], 1.0);
+  EXPECT_EQ(outputs[1], 2.0);
   EXPECT_EQ(outputs[2], 3.0);
   double t = 0.0;
   for (double dt : dts) t += dt;
-  EXPECT_NEAR(t, 3.0, 1e-14);  // the steps add up to the end time
+  EXPECT_NEAR(t, 3.0, 1e-14);
+  EXPECT_EQ(r.steps_done, static_cast<long>(dts.size()));
+  EXPECT_DOUBLE_EQ(r.dt_first, dts.front());
+  EXPECT_DOUBLE_EQ(r.dt_min, *std::min_element(dts.begin(), dts.end()));
+  EXPECT_DOUBLE_EQ(r.dt_max, *std::max_element(dts.begin(), dts.end()));
+  // Not much below the stable step either: dt = remaining / ceil(remaining / dt_stable) loses at most
+  // one step per interval, so the count is within 3 (intervals) of the integral of 1/dt_stable.
+  // dt_stable(k) = 0.3 * 0.97^k: sum until the time reaches 3 s.
+  double tt = 0.0, s = 0.3;
+  long ideal = 0;
+  while (tt < 3.0) tt += s, s *= 0.97, ++ideal;
+  EXPECT_LE(r.steps_done, ideal + 3);
+  EXPECT_GE(r.steps_done, ideal - 1);  // the plan may exceed the stable step by kPlanSlack
+}
+
+TEST(RunLoop, HoveringStableStepDoesNotSplitSteps)
+{
+  // A stable step alternating 1e-6 relative either side of interval / 4 keeps 4 equal steps per
+  // interval (the plan's slack), instead of a half-step pair whenever it falls just below.
+  auto sched = StepSchedule::make(0.25, 1.0, 3.0, -1);
+  FakeRecorder rec;
+  std::vector<double> dts;
+  long k = 0;
+  run_step_loop(
+      sched, rec, quiet(), 1, true, [&](long, double, double dt) { dts.push_back(dt); }, [](long, double) {},
+      [](long, double, const LoopResult&) {}, [&] { return 0.25 * (1.0 + ((++k % 2) ? 1e-6 : -1e-6)); });
+  ASSERT_EQ(dts.size(), 12u);
+  for (double dt : dts) EXPECT_NEAR(dt, 0.25, 1e-15);
+}
+
+TEST(RunLoop, ConstantStableStepGivesEqualStepsInsideAnInterval)
+{
+  // Smooth steps: a constant stable step of 0.3 s gives 4 equal steps of 0.25 s per 1 s interval
+  // (the variable loop reproduces the fixed schedule), whatever the rounding of t_out - t.
+  auto sched = StepSchedule::make(0.3, 1.0, 5.0, -1);
+  FakeRecorder rec;
+  std::vector<double> dts;
+  run_step_loop(
+      sched, rec, quiet(), 1, true, [&](long, double, double dt) { dts.push_back(dt); }, [](long, double) {},
+      [](long, double, const LoopResult&) {}, [] { return 0.3; });
+  ASSERT_EQ(dts.size(), 20u);
+  for (double dt : dts) EXPECT_DOUBLE_EQ(dt, 0.25);
 }
 
 TEST(RunLoop, EnergyBlowUpStopsTheRunAtTheOutputStep)

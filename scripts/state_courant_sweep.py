@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""Courant sweeps of the state-based stable step (issue 13; docs/method.md, "Time step").
+
+Each solid solver takes dt = alpha * (its stable step of the current state) every step; this runs
+shipped cases with `--set time.courant=ALPHA` over a list of alpha and records, per run, whether it
+reached time.end (status completed, energy error under the run's own blow-up bound and under
+--energy-bound), its step count, dt range, energy balance and headline metrics. The largest stable
+alpha of each configuration fixes the solver's default (sph::kSphCourant, fem::kFemCourant), which
+must run every configuration: outputs/stability/state_courant_sweep.json, drawn by
+reports/stability.py. Runs already done (summary.json present) are reused unless --force.
+
+    scripts/state_courant_sweep.py [--binary build/bin/sphfem] [--out outputs] [--threads 2]
+                                   [--only KEY ...] [--force] [--quick]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SRC = os.path.dirname(HERE)
+TAYLOR = os.path.join(SRC, "cases", "taylor_bar", "case.toml")
+CYLINDER = os.path.join(SRC, "cases", "oscillating_cylinder", "case.toml")
+
+# key: (solver, case file, overrides, alphas). The elastic bar: the cylinder, 3-D neo-Hookean, its
+# base fixed; the Taylor bar at the study's levels (R/2.5 = 1.28 mm, R/5 = 0.64 mm).
+CONFIGS = {
+    "sph_taylor_bar_R2.5": ("sph", TAYLOR, ["discretisation.spacing=0.00128"], [0.3, 0.5, 0.7, 0.85, 1.0, 1.2]),
+    "sph_taylor_bar_R5": ("sph", TAYLOR, [], [0.5, 0.7, 0.85, 1.0]),
+    "fem_taylor_bar_R2.5": ("fem", TAYLOR, ["discretisation.spacing=0.00128"], [0.3, 0.5, 0.7, 0.85, 1.0, 1.2]),
+    "fem_taylor_bar_R5": ("fem", TAYLOR, [], [0.5, 0.7, 0.85]),
+    "sph_cylinder_0.08": ("sph", CYLINDER, [], [0.5, 0.7, 0.85, 1.0, 1.2]),
+    "fem_cylinder_0.08": ("fem", CYLINDER, [], [0.5, 0.7, 0.85, 1.0, 1.2]),
+}
+QUICK = ["sph_taylor_bar_R2.5", "fem_taylor_bar_R2.5", "sph_cylinder_0.08", "fem_cylinder_0.08"]
+METRICS = ["final_length_m", "impact_radius_m", "max_equivalent_plastic_strain", "tip_displacement_max_m"]
+
+
+def run(binary, solver, case, overrides, alpha, out_dir, threads, force):
+    summary = os.path.join(out_dir, "summary.json")
+    if force or not os.path.exists(summary):
+        cmd = [binary, "run", case, "--solver", solver, "--quiet", "--threads", str(threads), "--out", out_dir,
+               "--set", f"time.courant={alpha!r}", "--set", "output.vtu=false"]
+        for o in overrides:
+            cmd += ["--set", o]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode not in (0, 3):  # 3: unstable (a result of the sweep)
+            sys.exit(f"state_courant_sweep: {' '.join(cmd)} failed ({r.returncode}):\n{r.stderr}")
+    with open(summary) as f:
+        return json.load(f)[solver]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--binary", default=os.path.join(SRC, "build", "bin", "sphfem"))
+    ap.add_argument("--out", default=os.environ.get("OUTPUTS", os.path.join(SRC, "outputs")))
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--energy-bound", type=float, default=0.1,
+                    help="energy balance error above which a completed run counts as unstable (10 %%: a stable "
+                         "Taylor bar run stays under 4 %%, README)")
+    ap.add_argument("--only", nargs="*")
+    ap.add_argument("--quick", action="store_true", help="R/2.5 and the 0.08 m cylinder only")
+    ap.add_argument("--force", action="store_true")
+    a = ap.parse_args()
+    keys = a.only or (QUICK if a.quick else list(CONFIGS))
+    path = os.path.join(a.out, "stability", "state_courant_sweep.json")
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    try:
+        with open(path) as f:
+            results = json.load(f)
+    except (OSError, ValueError):
+        results = {}
+    for key in keys:
+        solver, case, overrides, alphas = CONFIGS[key]
+        probes = []
+        for alpha in alphas:
+            d = os.path.join(a.out, "stability", "state_courant_runs", key, f"courant{alpha:g}")
+            s = run(a.binary, solver, case, overrides, alpha, d, a.threads, a.force)
+            balance = s.get("energy_balance_error_rel", s.get("energy_error_rel", float("nan")))
+            stable = s.get("status") == "completed" and balance <= a.energy_bound
+            p = {"courant": alpha, "stable": stable, "status": s.get("status"), "steps": s.get("n_steps"),
+                 "dt_first_s": s.get("dt_s"), "dt_min_s": s.get("dt_min_s"), "dt_max_s": s.get("dt_max_s"),
+                 "energy_balance_error_rel": balance, "energy_error_rel": s.get("energy_error_rel"),
+                 "end_time_s": s.get("end_time_s"), "step_cpu_s": s.get("step_cpu_s"), "wall_s": s.get("wall_s"),
+                 "message": s.get("error", "")}
+            for m in METRICS:
+                if m in s:
+                    p[m] = s[m]
+            probes.append(p)
+            print(f"{key} alpha {alpha:g}: {p['status']}, {p['steps']} steps, dt {p['dt_min_s']:.3e}-"
+                  f"{p['dt_max_s']:.3e} s, energy balance {balance:.3e}", flush=True)
+        stable = [p["courant"] for p in probes if p["stable"]]
+        unstable = [p["courant"] for p in probes if not p["stable"]]
+        results[key] = {"solver": solver, "case": os.path.basename(os.path.dirname(case)), "overrides": overrides,
+                        "rule": "state-based stable step every step (docs/method.md, Time step)",
+                        "courant_stable": max([c for c in stable if not unstable or c < min(unstable)], default=0.0),
+                        "courant_unstable": min(unstable) if unstable else None, "probes": probes}
+        with open(path, "w") as f:
+            json.dump(results, f, indent=1)
+    print(f"state_courant_sweep: {path}")
+
+
+if __name__ == "__main__":
+    main()
