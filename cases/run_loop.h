@@ -48,6 +48,7 @@ struct StepSchedule {
   long per_output = 1;      ///< steps per output interval at the initial stable step
   long n_steps = 0;         ///< steps to the end at the current dt (exact for a constant stable step)
   long max_steps = -1;      ///< stop after this many steps (-1: none)
+  double fixed_step = 0.0;  ///< the stable step given to make(): the step of a fixed schedule
   /// The energy blow-up check (kEnergyBlowUp). Off for manufactured runs (scene.manufactured):
   /// the source does work on the body, so E(t) - E(0) is not an error there (the NaN and
   /// det F checks of the solvers' steps stay).
@@ -66,6 +67,7 @@ struct StepSchedule {
     s.interval = output_interval;
     s.end_time = end_time;
     s.max_steps = max_steps;
+    s.fixed_step = dt_stable;
     s.per_output = std::max(1L, static_cast<long>(std::ceil(output_interval / dt_stable - 1e-9)));
     s.dt = output_interval / static_cast<double>(s.per_output);
     s.estimate_steps(0.0, 0);
@@ -143,9 +145,9 @@ struct LoopResult {
 /// and checks the state (throws InstabilityError naming step, time, particle/element and
 /// quantity); `output(k, t)` records the outputs at the end of every interval and at the last
 /// step; `progress(k, t, result)` prints a line every `progress_every` steps unless quiet;
-/// `stable_dt()` is the solver's stable step of its current state: asked before every step when
-/// `variable` (the solid solvers: docs/method.md, "Time step"), at every interval start otherwise
-/// (a fixed step: the fluid). The recorder supplies energy_error(), last_total_energy() and
+/// `stable_dt()` is the solver's stable step of its current state, asked before every step when
+/// `variable` (the solid solvers: docs/method.md, "Time step"); otherwise the step given to
+/// StepSchedule::make is kept (a fixed step: the fluid). The recorder supplies energy_error(), last_total_energy() and
 /// initial_energy(). An instability ends the loop with status "unstable": the outputs recorded
 /// so far stay.
 template <class Recorder, class StepFn, class OutputFn, class ProgressFn, class StableDtFn>
@@ -166,7 +168,7 @@ LoopResult run_step_loop(StepSchedule& sched, const Recorder& rec, const RunOpti
       const bool last = t_nominal > sched.end_time - 1e-9 * sched.interval;
       const double t_out = last ? sched.end_time : t_nominal;
       const double nominal = last && t_nominal != sched.end_time ? t_out - t : sched.interval;
-      const double dt_interval = stable_dt();
+      const double dt_interval = variable ? stable_dt() : sched.fixed_step;
       sched.begin_interval(t, nominal, dt_interval);
       while (t < t_out && !(sched.max_steps >= 0 && k >= sched.max_steps)) {
         const double t_new = variable ? sched.next(t, t_out, stable_dt()) : sched.planned(t_out);

@@ -81,9 +81,11 @@ class NeoHookean {
     r.energy_density = 0.5 * mu_ * (Jm23 * I1 - 3.0) + 0.25 * kappa_ * (J * J - 1.0 - 2.0 * std::log(J));
     r.dissipation_density = 0.0;
     // materials/wave_speed.h with b̄ = J^-2/3 F F^T: mu_bar = mu J^-2/3 I1 / 3,
-    // |s|_F^2 = mu^2 J^-4/3 (tr b^2 - I1^2 / 3), p = kappa/2 (J^2 - 1).
-    const double tr_b2 = (F * F.transpose()).squaredNorm();
-    const double s_norm = mu_ * Jm23 * std::sqrt(std::max(0.0, tr_b2 - I1 * I1 / 3.0));
+    // |s|_F = mu J^-2/3 |b - I1 / 3 I|, p = kappa/2 (J^2 - 1).
+    // |dev b| from the deviator itself: tr(b^2) - I1^2 / 3 cancels to 1e-16 / 1e-8 at F = I.
+    Mat3 dev_b = F * F.transpose();
+    dev_b.diagonal().array() -= I1 / 3.0;
+    const double s_norm = mu_ * Jm23 * dev_b.norm();
     r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * Jm23 * I1 / 3.0, s_norm, 0.5 * kappa_ * (J * J - 1.0));
     return r;
   }

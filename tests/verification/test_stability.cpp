@@ -353,7 +353,9 @@ TensionResult stretch_bar(double rate, double end, const std::string& kernel)
   }
   tl.deformation_and_stress(false);
   tl.accelerations();
-  const double dt = tl.time_step(), dx = nodes.mean_edge_length;
+  // One step for both: the smaller of the TL solid's state-based step and the UL solver's
+  // reference-spacing rule (plain SPH keeps Eq. 13 with the smallest edge, updated_lagrangian.cpp).
+  const double dt = std::min(tl.time_step(), ul.time_step()), dx = nodes.mean_edge_length;
   const long n = std::lround(end / dt);
   const Eigen::Vector2d p0 = ul.momentum();
   double p_scale = 0.0;
