@@ -26,15 +26,16 @@ CYLINDER = os.path.join(SRC, "cases", "oscillating_cylinder", "case.toml")
 # key: (solver, case file, overrides, alphas). The elastic bar: the cylinder, 3-D neo-Hookean, its
 # base fixed; the Taylor bar at the study's levels (R/2.5 = 1.28 mm, R/5 = 0.64 mm).
 CONFIGS = {
-    "sph_taylor_bar_R2.5": ("sph", TAYLOR, ["discretisation.spacing=0.00128"], [0.3, 0.5, 0.7, 0.85, 1.0, 1.2]),
+    "sph_taylor_bar_R2.5": ("sph", TAYLOR, ["discretisation.spacing=0.00128"], [0.5, 0.7, 1.0]),
     "sph_taylor_bar_R5": ("sph", TAYLOR, [], [0.5, 0.7, 0.85, 1.0]),
-    "fem_taylor_bar_R2.5": ("fem", TAYLOR, ["discretisation.spacing=0.00128"], [0.3, 0.5, 0.7, 0.85, 1.0, 1.2]),
-    "fem_taylor_bar_R5": ("fem", TAYLOR, [], [0.5, 0.7, 0.85]),
-    "sph_cylinder_0.08": ("sph", CYLINDER, [], [0.5, 0.7, 0.85, 1.0, 1.2]),
-    "fem_cylinder_0.08": ("fem", CYLINDER, [], [0.5, 0.7, 0.85, 1.0, 1.2]),
+    "fem_taylor_bar_R2.5": ("fem", TAYLOR, ["discretisation.spacing=0.00128"], [0.5, 0.8]),
+    "fem_taylor_bar_R5": ("fem", TAYLOR, [], [0.5]),
+    "sph_cylinder_0.08": ("sph", CYLINDER, [], [0.5, 0.7]),
+    "fem_cylinder_0.08": ("fem", CYLINDER, [], [0.5, 0.8]),
 }
 QUICK = ["sph_taylor_bar_R2.5", "fem_taylor_bar_R2.5", "sph_cylinder_0.08", "fem_cylinder_0.08"]
-METRICS = ["final_length_m", "impact_radius_m", "max_equivalent_plastic_strain", "tip_displacement_max_m"]
+METRICS = ["final_length_m", "impact_radius_m"]
+METRIC_BOUND = 0.05  # a completed run whose headline metrics leave the smallest alpha's by > 5 % is unstable
 
 
 def run(binary, solver, case, overrides, alpha, out_dir, threads, force):
@@ -90,6 +91,12 @@ def main():
             probes.append(p)
             print(f"{key} alpha {alpha:g}: {p['status']}, {p['steps']} steps, dt {p['dt_min_s']:.3e}-"
                   f"{p['dt_max_s']:.3e} s, energy balance {balance:.3e}", flush=True)
+        ref = probes[0]  # the smallest alpha
+        for p in probes[1:]:
+            off = [m for m in METRICS if m in ref and m in p and abs(p[m] / ref[m] - 1.0) > METRIC_BOUND]
+            if p["stable"] and off:
+                p["stable"] = False
+                p["message"] = f"{', '.join(off)} off by more than {100 * METRIC_BOUND:g} % from alpha {ref['courant']:g}"
         stable = [p["courant"] for p in probes if p["stable"]]
         unstable = [p["courant"] for p in probes if not p["stable"]]
         results[key] = {"solver": solver, "case": os.path.basename(os.path.dirname(case)), "overrides": overrides,
