@@ -1,6 +1,7 @@
 // Both solvers start from the same state (architecture.md, "one source of truth"): the FE
-// reference's initial velocity, masses and fixed nodes equal the SPH solid's, bit for bit; and both
-// take the Eq. (13) step dt = alpha l_min / c, checked against its closed form on a regular box.
+// reference's initial velocity, masses and fixed nodes equal the SPH solid's, bit for bit; and their
+// first steps (the stable steps of the state F = I, docs/method.md "Time step") against the closed
+// forms on a regular box.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,6 +9,7 @@
 #include "cases/initial_conditions.h"
 #include "common/test_scenes.h"
 #include "fem_reference/explicit_solid.h"
+#include "sph/stable_step.h"
 #include "sph/total_lagrangian.h"
 
 using namespace sphfem;
@@ -33,10 +35,13 @@ void same_initial_state(const Scene& scene)
   EXPECT_EQ(fem_solid.fixed, fixed);
 }
 
-/// Eq. (13), dt = alpha l_min / c, written out for the elastic box of test_scenes.h: on a regular
-/// lattice l_min is the spacing (0.2 m / 4 = 1 m / 20 = 0.05 m), and c = sqrt((kappa + 4 mu / 3) / rho)
-/// is the dilatational wave speed of the neo-Hookean law linearised about F = I (kappa = 1.67 MPa,
-/// mu = 0.3571 MPa, rho = 1100 kg/m^3: c = 44.17 m/s), in 2-D (plane strain) as in 3-D.
+/// The stable steps at F = I for the elastic box of test_scenes.h: on a regular lattice of cubes
+/// (squares) of edge 0.05 m (0.2 m / 4 = 1 m / 20), the FE element length v_e / A_max (area over the
+/// longest edge in 2-D) is the edge, so dt = alpha 0.05 / c; the SPH step is alpha beta h0 / c with
+/// h0 = 1.3 x 0.05 m and beta the corrected operator's dispersion factor (sph/stable_step.h,
+/// tests/unit/test_stable_step.cpp). c = sqrt((kappa + 4 mu / 3) / rho) is the dilatational wave speed
+/// of the neo-Hookean law linearised about F = I (kappa = 1.67 MPa, mu = 0.3571 MPa, rho = 1100
+/// kg/m^3: c = 44.17 m/s), in 2-D (plane strain) as in 3-D. alpha = 0.3: the box's time.courant.
 template <int dim>
 void eq13_time_step_on_a_regular_box()
 {
@@ -47,10 +52,13 @@ void eq13_time_step_on_a_regular_box()
   const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
   sph::TotalLagrangianSolid<dim, materials::NeoHookean> sph_solid(scene, nodes, law);
   fem::ExplicitSolid<dim, materials::NeoHookean> fem_solid(scene, nodes, law);
-  // 1e-14 relative: the lattice edges are differences of coordinates 0.05 i computed as
-  // size * i / div (a few ulp), and c is one square root.
-  for (const double got : {sph_solid.time_step(), fem_solid.time_step()})
-    EXPECT_NEAR(got, alpha * spacing / c, 1e-14 * alpha * spacing / c) << dim << "-D";
+  // 1e-12 relative: the lattice edges are differences of coordinates 0.05 i computed as
+  // size * i / div (a few ulp), the face areas and volumes products of them, c one square root.
+  const double fe = alpha * spacing / c;
+  EXPECT_NEAR(fem_solid.time_step(), fe, 1e-12 * fe) << dim << "-D";
+  const double beta = sph::operator_step_factor<dim>(sph::KernelType::wendland_c2, 1.3);
+  const double sph_dt = alpha * beta * 1.3 * spacing / c;
+  EXPECT_NEAR(sph_solid.time_step(), sph_dt, 1e-12 * sph_dt) << dim << "-D";
   for (const double got : {sph_solid.wave_speed(), fem_solid.wave_speed()}) EXPECT_NEAR(got, c, 1e-14 * c) << dim << "-D";
   EXPECT_NEAR(c, 44.17, 0.005);  // the number in the comment above: sqrt(2.1461e6 / 1100), to its 4 digits
 }
