@@ -26,6 +26,7 @@ void ExplicitSolid<dim, Law>::checkpoint(io::StateArchive& ar)
   ar.field("fem.wall_projections", wall_projections_);
   ar.field("fem.time", time_);
   ar.field("fem.bad_element", bad_element_);
+  ar.field("fem.wave_rate_max", wave_rate_max_);  // the next step's stable step (current_stable_dt)
 }
 
 }  // namespace sphfem::fem

@@ -13,6 +13,8 @@
 #include "io/run_checkpoint.h"
 #include "io/solid_recorder.h"
 #include "io/run_info.h"
+#include "materials/wave_speed.h"
+#include "sph/stable_step.h"
 
 namespace sphfem::sph {
 
@@ -112,7 +114,11 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
   for (int d = 0; d < dim; ++d) g_[d] = scene.gravity[d];
 
   wave_speed_ = std::sqrt(law_.p_wave_modulus() / scene.material.density);
-  dt_ = stable_time_step(scene, nodes.min_edge_length, wave_speed_);
+  // The stable step of the state (sph/stable_step.h): dt = alpha beta h0 / c_L,max every step.
+  step_factor_ = operator_step_factor<dim>(parse_kernel(scene.sph.kernel), scene.sph.smoothing_ratio);
+  courant_ = scene.time.courant > 0.0 ? scene.time.courant : kSphCourant;
+  lagrangian_modulus_max_ = law_.p_wave_modulus();  // F = I
+  dt_ = current_stable_dt();
 
   passes_ = {fmt::format("deformation_gradient+stress (Eq. 16, 18; {})", scene.material.model),
              "internal_force (Eq. 17)"};
@@ -153,7 +159,8 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
 template <int dim, class Law>
 template <bool with_energy>
 SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t a, bool commit, double& energy,
-                                                                    double& dissipation, std::int64_t& bad)
+                                                                    double& dissipation, std::int64_t& bad,
+                                                                    double& wave)
 {
   // Eq. (16), F_a = sum_b x_b (x) g_b(X_a), written with the displacement u = x - X and the
   // plain gradients ghat_ab = V_b w_ab (corrected_gradient.h):
@@ -182,8 +189,9 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t 
   dissipation += V * r.dissipation_density;
   // Both laws return a NaN stress for det F <= 0 or a non-finite F.
   if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
-  // (A per-particle stable-step reduction, e.g. min_a of a wave-speed bound, belongs here: r and
-  // F3 are in registers; add its variable to the reductions of the two parallel regions that call this.)
+  // The stable step of the state (sph/stable_step.h): max_a rho0 c_L^2 (materials/wave_speed.h),
+  // while r and F3 are in registers.
+  wave = std::max(wave, materials::lagrangian_wave_modulus(F3, r.wave_modulus));
 }
 
 template <int dim, class Law>
@@ -195,16 +203,18 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
   const Point* X = nodes_.X.data();
   PaddedVec* y = weighted_displacement_.data();
   double energy = 0.0, dissipation = 0.0;
+  double wave = 0.0;  // max_a rho0 c_L^2 (the stable step, sph/stable_step.h)
   std::int64_t bad = -1;
-#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad)
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave)
   {
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) y[a].template head<dim>() = V[a] * (x[a] - X[a]);
     // (implicit barrier: row a reads y_b of every neighbour)
 #pragma omp for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) stress_at<with_energy>(a, commit, energy, dissipation, bad);
+    for (std::size_t a = 0; a < n; ++a) stress_at<with_energy>(a, commit, energy, dissipation, bad, wave);
   }
   bad_particle_ = bad;
+  lagrangian_modulus_max_ = wave;
   if constexpr (Law::has_history)
     if (commit) plastic_dissipation_ += dissipation;
   return energy;
@@ -305,8 +315,9 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
   const char* fixed = any_fixed_ ? fixed_.data() : nullptr;
   const bool gravity = gravity_;
   double energy = 0.0, dissipation = 0.0;  // energy: unused between outputs (with_energy = false)
+  double wave = 0.0;                       // max_a rho0 c_L^2 (the stable step, sph/stable_step.h)
   std::int64_t bad = -1;
-#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad)
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave)
   {
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) {
@@ -317,7 +328,7 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
     }
     // (implicit barrier: row a reads y_b of every neighbour)
 #pragma omp for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) stress_at<false>(a, true, energy, dissipation, bad);
+    for (std::size_t a = 0; a < n; ++a) stress_at<false>(a, true, energy, dissipation, bad, wave);
     // (implicit barrier: row a reads Q_b of every neighbour)
 #pragma omp for schedule(static) nowait
     for (std::size_t a = 0; a < n; ++a) {
@@ -329,6 +340,7 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
     }
   }
   bad_particle_ = bad;
+  lagrangian_modulus_max_ = wave;
   if constexpr (Law::has_history) plastic_dissipation_ += dissipation;
 }
 
@@ -375,12 +387,12 @@ void TotalLagrangianSolid<dim, Law>::write_manufactured_state(const std::string&
 template <int dim, class Law>
 double TotalLagrangianSolid<dim, Law>::current_stable_dt() const
 {
-  // Eq. (13) with l = l_min min_a lambda_min(F_a): the particle spacing shrinks with the smallest
-  // principal stretch; never above the reference step.
-  double stretch = 1.0;
-#pragma omp parallel for schedule(static) reduction(min : stretch)
-  for (std::size_t a = 0; a < F.size(); ++a) stretch = std::min(stretch, smallest_stretch(F[a]));
-  return dt_ * stretch;
+  if (scene_.time.step > 0.0) return scene_.time.step;  // a fixed step (stability studies)
+  // dt = alpha beta h0 / c_L,max (sph/stable_step.h), c_L,max^2 = max_a rho0 c_L^2 / rho0 from
+  // the last stress pass (the state x^n the next step starts from). A non-finite state (det F <= 0
+  // somewhere) has been reported by check_state; keep the step finite until then.
+  const double c_L = std::sqrt(lagrangian_modulus_max_ / scene_.material.density);
+  return std::isfinite(c_L) && c_L > 0.0 ? courant_ * step_factor_ * kernel_.h() / c_L : dt_;
 }
 
 template <int dim, class Law>
@@ -435,10 +447,11 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   sched.energy_check = !mms_;
 
   if (!opt.quiet) {
-    fmt::print("sph: {} particles, {:.1f} neighbours per particle (h = {:.4g} m, {} kernel, {}), dt = {:.4e} s "
-               "(effective Courant dt c / l_min = {:.4g}, c = {:.4g} m/s), {} steps, {} threads\n",
+    fmt::print("sph: {} particles, {:.1f} neighbours per particle (h = {:.4g} m, {} kernel, {}), first dt = {:.4e} s "
+               "(dt = alpha beta h0 / c_L,max every step: alpha = {}, beta = {:.4g}, c = {:.4g} m/s at F = I), about "
+               "{} steps at the first dt, {} threads\n",
                n, grad_.rows.mean_row_size(), kernel_.h(), scene_.sph.kernel, scene_.sph.correction, sched.dt,
-               sched.dt * wave_speed_ / nodes_.min_edge_length, wave_speed_, sched.n_steps, omp_get_max_threads());
+               courant_, step_factor_, wave_speed_, sched.n_steps, omp_get_max_threads());
     fmt::print("sph: passes: {}\n", fmt::join(passes_, " -> "));
     if (mms_)
       fmt::print("sph: manufactured run: the energy blow-up check is off (the source does work on the body); the "
@@ -479,8 +492,8 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   const auto t_setup = clock::now();
   if (!opt.restart) write(0, 0.0, false);
 
-  const LoopResult loop = run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, scene_.time.adaptive,
-                                          write, "sph", "particle-step", n, checkpoints.hooks());
+  const LoopResult loop =
+      run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, write, "sph", "particle-step", n, checkpoints.hooks());
   rec.flush();
   if (mms_) write_manufactured_state(opt.out_dir + "/sph/manufactured_final.csv");
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
@@ -491,6 +504,8 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   j["cpu_ns_per_node_step"] = loop.cpu_ns_per(n);
   j["neighbours_mean"] = grad_.rows.mean_row_size();
   j["smoothing_length_m"] = kernel_.h();
+  j["courant"] = courant_;
+  j["step_factor_beta"] = step_factor_;
   j["kernel"] = scene_.sph.kernel;
   j["correction"] = scene_.sph.correction;
   j["passes"] = passes_;

@@ -24,6 +24,7 @@ void TotalLagrangianSolid<dim, Law>::checkpoint(io::StateArchive& ar)
   ar.field("sph.plastic_dissipation", plastic_dissipation_);
   ar.field("sph.time", time_);
   ar.field("sph.bad_particle", bad_particle_);
+  ar.field("sph.lagrangian_modulus_max", lagrangian_modulus_max_);  // the next step's stable step (sph/stable_step.h)
 }
 
 template void TotalLagrangianSolid<2, materials::NeoHookean>::checkpoint(io::StateArchive&);

@@ -70,7 +70,7 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
       });
 
   const LoopResult loop = run_step_loop(
-      sched, rec, opt, scene_.output.progress_every, /*adaptive=*/false,
+      sched, rec, opt, scene_.output.progress_every, /*variable=*/false,
       [&](long, double, double step_dt) { step(step_dt); },
       [&](long k, double, bool last_frame) {
         rec.record(k % per_frame == 0 || last_frame);

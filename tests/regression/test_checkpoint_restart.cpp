@@ -2,9 +2,9 @@
 // Bitwise: a run cut at step N/2 (--max-steps, checkpoints on) and continued with
 // `sphfem run --restart DIR` writes the same bytes as the uninterrupted run (history.csv, every VTU
 // frame, the .pvd, case.resolved.toml, summary.json apart from its timings), at 1 and 2 threads.
-// Cases: the Taylor bar (J2 history, rigid wall, adaptive step) at R/2.5 cut to 5 us with frames
+// Cases: the Taylor bar (J2 history, rigid wall, the state-based step) at R/2.5 cut to 5 us with frames
 // every 1 us, and the 2-D dam break (fluid: list rebuilds, Morton reordering) to 0.02 s; the FE
-// solver in fem_checkpoint_restart_test.cpp. The overrides (end time, frame interval, time.adaptive)
+// solver in fem_checkpoint_restart_test.cpp. The overrides (end time, frame interval)
 // make the runs short and put frames inside them; each test's name says so.
 // Refusals exit 2 naming the reason; SIGINT / SIGTERM stop with status "interrupted", a checkpoint
 // and 130 / 143, and the restart after a signal again equals the uninterrupted run; a second
@@ -28,7 +28,7 @@ std::vector<std::string> short_taylor(const std::string& solver, bool adaptive, 
 {
   std::vector<std::string> a = {"run",   kTaylor, "--solver", solver, "--set", "discretisation.spacing=0.00128",
                                 "--set", std::string("time.end=") + end, "--set", "output.vtu_interval=1e-6"};
-  if (adaptive) a.insert(a.end(), {"--set", "time.adaptive=true"});
+  (void)adaptive;  // every solid step is the stable step of the current state (docs/method.md, "Time step")
   return a;
 }
 
