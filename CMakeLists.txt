@@ -27,6 +27,8 @@ option(SPHFEM_WITH_FLUIDS "Build the weakly compressible SPH fluid solver (sph/f
 option(SPHFEM_NATIVE "Compile with -march=native" ON)
 option(SPHFEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHFEM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+# SPHFEM_SANITIZE=address|thread, SPHFEM_FUZZ=ON: flags for every target (cmake/Sanitizers.cmake).
+include(cmake/Sanitizers.cmake)
 
 if(SPHFEM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)
@@ -89,6 +91,9 @@ if(SPHFEM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(SPHFEM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(SPHFEM_BUILD_BENCH)
   find_package(benchmark REQUIRED)

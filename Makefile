@@ -4,7 +4,7 @@ BUILD  ?= build
 JOBS   ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-heavy validate bench gold gold-spread clean
+.PHONY: all deps configure build test test-heavy validate bench gold gold-spread clean test-asan test-race fuzz
 
 all: build
 
@@ -27,6 +27,45 @@ test: build
 # about 100 minutes on 2 cores (the FE run at R/10 alone about an hour): hence the 9000 s per test.
 test-heavy: build
 	cd $(BUILD) && ctest -L heavy --output-on-failure --timeout 9000
+
+# Sanitizer builds (docs/DEVELOPING.md "Sanitizers, race checker, fuzzing"), each in its own tree.
+# test-asan: ASan + UBSan (any report fails the test), deal.II included, the unit and verification
+# labels at one thread. test-race: ThreadSanitizer + libomp's Archer (Clang, libomp, no deal.II: it
+# links libgomp), the same labels at OMP_NUM_THREADS=2 so that every parallel loop runs on two
+# threads. fuzz: each libFuzzer harness of tests/fuzz for FUZZ_SECONDS on its committed corpus.
+ASAN_BUILD ?= build-asan
+RACE_BUILD ?= build-race
+FUZZ_BUILD ?= build-fuzz
+CLANGXX    ?= clang++-14
+ARCHER     ?= /usr/lib/llvm-14/lib/libarcher.so
+SAN_LABELS ?= ^(unit|verification)$$
+FUZZ_SECONDS ?= 60
+FUZZERS    := fuzz_case_reader fuzz_tolerances fuzz_pvd_series fuzz_history_table
+# detect_leaks=0: see docs/DEVELOPING.md (leaks at exit of uninstrumented VTK/OpenMPI singletons).
+ASAN_ENV := ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:detect_stack_use_after_return=1:strict_init_order=1 \
+            UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+# ignore_noninstrumented_modules: libomp, libstdc++, VTK are not instrumented; Archer supplies
+# OpenMP's synchronisation to TSan instead (docs/DEVELOPING.md).
+RACE_ENV := OMP_NUM_THREADS=2 OMP_TOOL_LIBRARIES=$(ARCHER) ARCHER_OPTIONS=verbose=1 \
+            TSAN_OPTIONS=ignore_noninstrumented_modules=1:halt_on_error=1:history_size=4
+
+test-asan: deps
+	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DSPHFEM_SANITIZE=address -DSPHFEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cd $(ASAN_BUILD) && $(ASAN_ENV) OMP_NUM_THREADS=1 ctest -L '$(SAN_LABELS)' --output-on-failure -j $(JOBS) --timeout 1500
+
+test-race: deps
+	cmake -S . -B $(RACE_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CLANGXX) -DSPHFEM_SANITIZE=thread \
+	      -DSPHFEM_WITH_DEALII=OFF -DSPHFEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+	cmake --build $(RACE_BUILD) -j $(JOBS)
+	test -f $(ARCHER) || { echo "no $(ARCHER): install libomp-14-dev (scripts/install-deps.sh)"; exit 2; }
+	cd $(RACE_BUILD) && $(RACE_ENV) ctest -L '$(SAN_LABELS)' --output-on-failure -j 1 --timeout 1500
+
+fuzz: deps
+	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CLANGXX) -DSPHFEM_FUZZ=ON \
+	      -DSPHFEM_WITH_DEALII=OFF -DSPHFEM_BUILD_TESTS=OFF -DSPHFEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzzers
+	bash scripts/fuzz.sh --build $(FUZZ_BUILD) --seconds $(FUZZ_SECONDS) $(FUZZERS)
 
 # Runs the default validation (reusing runs already done unless FORCE=1) and writes reports/out/index.html.
 validate: build

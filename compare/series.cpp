@@ -1,9 +1,11 @@
 #include "compare/series.h"
 
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -93,6 +95,44 @@ std::size_t Series::nearest(double t) const
   return best;
 }
 
+namespace {
+
+bool is_word_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+/// The value of attribute `name` in the text of one tag (`name="value"`, blanks allowed around '=',
+/// the name not preceded by a letter, digit or '_'); nullopt when the tag has none.
+std::optional<std::string> attribute(const std::string& tag, const std::string& name)
+{
+  for (std::size_t at = tag.find(name); at != std::string::npos; at = tag.find(name, at + 1)) {
+    if (at > 0 && is_word_char(tag[at - 1])) continue;
+    std::size_t i = at + name.size();
+    while (i < tag.size() && std::isspace(static_cast<unsigned char>(tag[i]))) ++i;
+    if (i >= tag.size() || tag[i] != '=') continue;
+    ++i;
+    while (i < tag.size() && std::isspace(static_cast<unsigned char>(tag[i]))) ++i;
+    if (i >= tag.size() || tag[i] != '"') continue;
+    const std::size_t end = tag.find('"', i + 1);
+    if (end == std::string::npos) continue;
+    return tag.substr(i + 1, end - i - 1);
+  }
+  return std::nullopt;
+}
+
+/// A frame time [s]: the whole attribute a finite number (std::stod threw std::invalid_argument /
+/// std::out_of_range past the CompareError contract, and accepted "1.5s" as 1.5 and "nan").
+double frame_time(const std::string& text, const std::string& path, std::size_t frame)
+{
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  const double t = std::strtod(begin, &end);  // overflow gives +-HUGE_VAL: rejected as not finite
+  const bool whole = end != begin && *end == '\0' && !std::isspace(static_cast<unsigned char>(text.front()));
+  if (!whole || !std::isfinite(t))
+    throw CompareError(fmt::format("{}: DataSet {}: timestep \"{}\" is not a finite number [s]", path, frame, text));
+  return t;
+}
+
+}  // namespace
+
 Series read_pvd(const std::string& path)
 {
   std::ifstream is(path);
@@ -104,18 +144,23 @@ Series read_pvd(const std::string& path)
   Series s;
   s.pvd = path;
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
-  // <DataSet timestep="..." ... file="..."/>, attributes in any order.
-  const std::regex dataset(R"(<DataSet\b([^>]*)>)");
-  const std::regex timestep(R"(\btimestep\s*=\s*"([^"]*)\")");
-  const std::regex file(R"(\bfile\s*=\s*"([^"]*)\")");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), dataset); it != std::sregex_iterator(); ++it) {
-    const std::string attrs = (*it)[1];
-    std::smatch mt, mf;
-    if (!std::regex_search(attrs, mt, timestep) || !std::regex_search(attrs, mf, file))
-      throw CompareError(fmt::format("{}: a DataSet without timestep or file attribute", path));
-    s.times.push_back(std::stod(mt[1]));
-    std::filesystem::path f = std::string(mf[1]);
+  // <DataSet timestep="..." ... file="..."/>, attributes in any order. Scanned by hand, not with
+  // std::regex: libstdc++'s regex recurses once per character it matches, and a long tag (a corrupt
+  // file) overflowed the stack (tests/fuzz/fuzz_pvd_series; tests/unit/test_readers_fuzzed.cpp).
+  const std::string open = "<DataSet";
+  for (std::size_t at = text.find(open); at != std::string::npos; at = text.find(open, at + 1)) {
+    const std::size_t attrs = at + open.size();
+    if (attrs < text.size() && is_word_char(text[attrs])) continue;  // <DataSetX...: another element
+    const std::size_t close = text.find('>', attrs);
+    if (close == std::string::npos) break;
+    const std::string tag = text.substr(attrs, close - attrs);
+    const auto time = attribute(tag, "timestep");
+    const auto file = attribute(tag, "file");
+    if (!time || !file) throw CompareError(fmt::format("{}: a DataSet without timestep or file attribute", path));
+    s.times.push_back(frame_time(*time, path, s.times.size()));
+    std::filesystem::path f = *file;
     s.files.push_back((f.is_absolute() ? f : base / f).string());
+    at = close;
   }
   if (s.times.empty()) throw CompareError(fmt::format("{}: the collection lists no frames", path));
   return s;

@@ -17,6 +17,12 @@ pkgs=(
   libomp-dev               #         OpenMP runtime headers
   python3-matplotlib python3-numpy   # report figures (Debian's /usr/bin/python3)
   python3-sympy            # 1.11.1  verification/generate_mms.py (regenerates the committed MMS source terms)
+  # make test-race / make fuzz (docs/DEVELOPING.md): Clang, LLVM's OpenMP runtime with its Archer
+  # race-checker tool (/usr/lib/llvm-14/lib/libarcher.so), and the sanitizer + libFuzzer runtimes
+  # (a Recommends of clang-14 that --no-install-recommends skips, so it is named here).
+  clang-14                 # 14.0.6
+  libomp-14-dev            # 14.0.6  libomp.so, libarcher.so
+  libclang-rt-14-dev       # 14.0.6  libclang_rt.{asan,ubsan,tsan,fuzzer}
 )
 if [ "${SPHFEM_NO_DEALII:-0}" != "1" ]; then
   pkgs+=(libdeal.ii-dev)   # 9.4.1   finite-element reference solver (fem_reference/)
