@@ -421,9 +421,13 @@ void FluidSolver<dim>::compute_impl()
         }
         const double w = Shape::value_q(std::sqrt(r2) * inv_h0, norm0);
         own += m[b] * w;
-        const double wf = b < static_cast<std::int64_t>(nf) ? w : 0.0;  // fluid neighbours only
-        S += wf;
-        sp += (pr[b] + de[b] * gdx) * wf;
+        // Fluid neighbours only, and their pressure and density read only for them: this loop
+        // writes pressure[a] and rho[a] of the wall particles, so reading pr[b], de[b] of a wall
+        // neighbour (even times a zero weight) was a data race (make test-race, ThreadSanitizer).
+        // The sums are unchanged: a wall neighbour added exactly 0.0 to both before.
+        const bool fluid_b = b < static_cast<std::int64_t>(nf);
+        S += fluid_b ? w : 0.0;
+        sp += fluid_b ? (pr[b] + de[b] * gdx) * w : 0.0;
       }
       double p, r;
       if (extrapolated_walls_) {
