@@ -40,9 +40,11 @@ CLANGXX    ?= clang++-14
 ARCHER     ?= /usr/lib/llvm-14/lib/libarcher.so
 SAN_LABELS ?= ^(unit|verification)$$
 FUZZ_SECONDS ?= 60
+# Only what the two labels run (not the regression and heavy suites): about a third less to compile.
+SAN_TARGETS ?= sphfem unit_tests verification_tests
 FUZZERS    := fuzz_case_reader fuzz_tolerances fuzz_pvd_series fuzz_history_table
-# detect_leaks=0: see docs/DEVELOPING.md (leaks at exit of uninstrumented VTK/OpenMPI singletons).
-ASAN_ENV := ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:detect_stack_use_after_return=1:strict_init_order=1 \
+# LeakSanitizer on: a leak is a finding (no suppression file; docs/DEVELOPING.md).
+ASAN_ENV := ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1:strict_init_order=1 \
             UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 # ignore_noninstrumented_modules: libomp, libstdc++, VTK are not instrumented; Archer supplies
 # OpenMP's synchronisation to TSan instead (docs/DEVELOPING.md).
@@ -51,13 +53,13 @@ RACE_ENV := OMP_NUM_THREADS=2 OMP_TOOL_LIBRARIES=$(ARCHER) ARCHER_OPTIONS=verbos
 
 test-asan: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DSPHFEM_SANITIZE=address -DSPHFEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
-	cmake --build $(ASAN_BUILD) -j $(JOBS)
+	cmake --build $(ASAN_BUILD) -j $(JOBS) --target $(SAN_TARGETS)
 	cd $(ASAN_BUILD) && $(ASAN_ENV) OMP_NUM_THREADS=1 ctest -L '$(SAN_LABELS)' --output-on-failure -j $(JOBS) --timeout 1500
 
 test-race: deps
 	cmake -S . -B $(RACE_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CLANGXX) -DSPHFEM_SANITIZE=thread \
 	      -DSPHFEM_WITH_DEALII=OFF -DSPHFEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
-	cmake --build $(RACE_BUILD) -j $(JOBS)
+	cmake --build $(RACE_BUILD) -j $(JOBS) --target $(SAN_TARGETS)
 	test -f $(ARCHER) || { echo "no $(ARCHER): install libomp-14-dev (scripts/install-deps.sh)"; exit 2; }
 	cd $(RACE_BUILD) && $(RACE_ENV) ctest -L '$(SAN_LABELS)' --output-on-failure -j 1 --timeout 1500
 

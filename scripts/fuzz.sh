@@ -32,9 +32,9 @@ for h in "${harnesses[@]}"; do
   log="$build/fuzz/$h.log"
   echo "fuzz.sh: $h for ${seconds} s (log $log)"
   # -timeout: an input that takes 10 s is a finding (a reader must not hang); -rss_limit_mb: as one.
-  # ASan's leak check is off as in make test-asan (docs/DEVELOPING.md).
+  # LeakSanitizer on: libFuzzer then reports an input that leaks as a crash.
   start=$(date +%s)
-  if ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  if ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
      nice -n 10 "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
        -artifact_prefix="$build/fuzz/crashes/$h-" "$work" "tests/fuzz/corpus/$h" > "$log" 2>&1; then
     echo "fuzz.sh: $h: no crash in $(( $(date +%s) - start )) s, $(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$') inputs, corpus $(ls "$work" | wc -l) files"
