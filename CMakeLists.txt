@@ -30,6 +30,8 @@ option(SPHFEM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 # The worked example of docs/extending.md: a quintic Wendland C4 kernel, sph.kernel = "wendland_c4"
 # (cases/CMakeLists.txt: the case key accepts it only with this option).
 option(SPHFEM_EXAMPLE_EXTENSION "Build the example extension (Wendland C4 kernel, docs/extending.md)" ON)
+# SPHFEM_SANITIZE=address|thread, SPHFEM_FUZZ=ON: flags for every target (cmake/Sanitizers.cmake).
+include(cmake/Sanitizers.cmake)
 
 if(SPHFEM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)
@@ -97,6 +99,9 @@ if(SPHFEM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+if(SPHFEM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 if(SPHFEM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
