@@ -25,7 +25,10 @@ namespace {
 //   kappa = 1.5 (111 neighbours):  196.5 / 445.8 MB -> 2198 B per node, fixed 158.8 MB;
 //   so 8.1 B per neighbour (the 8-byte pair of sph/corrected_gradient.h: a float and an index)
 //   and 1302 B per node (positions, velocities, F, P, history, recorder and VTU frame buffers).
-constexpr double kSolidFixed = 160e6;
+// Re-measured after the FE reference became a plugin (sphfem no longer maps libdeal.II and its
+// dependencies, about 140 MB of the intercepts above; 2026-12-17): cylinder at 0.04 / 0.03 m
+// (17138 / 44581 nodes): 47.8 / 91.2 MB -> 1582 B per node (the model: 1565), fixed 20.7 MB.
+constexpr double kSolidFixed = 21e6;
 constexpr double kSolidPerNode = 1302.0;
 constexpr double kSolidPerNeighbour = 8.1;
 // FE reference, the same two node sets: 241.3 / 744.1 MB -> 4432 B per node (deal.II
@@ -39,7 +42,12 @@ constexpr double kFemPerNode = 4432.0;
 //   2-D dam break at 0.00365 / 0.0018 m (6578 / 19950, 24.5): 163.6 / 172.0 MB -> 629 B, fixed 159.5 MB.
 // Less 4 B per neighbour that is 287 B (3-D) and 531 B (2-D) per particle: the larger is taken, so
 // that neither is under-estimated (the 3-D estimate is 41 % above its measured slope).
-constexpr double kFluidFixed = 160e6;
+// Re-measured after the FE plugin and the partners-only wall rows (2026-12-17): 3-D dam break at
+// 0.025 / 0.02 m (34698 / 56170): 40.1 / 50.2 MB -> 474 B per particle, intercept 23.6 MB; 2-D dam
+// break at 0.00365 m (6578): 23.9 MB. With the per-particle model below (the 2-D figure, above the
+// 3-D slope) a fixed 16 MB puts every measured size within 30 % (3-D +12 / +25 %, 2-D -16 %); a
+// refit of the per-particle bytes for the partners-only rows is left to do (issue 15 note).
+constexpr double kFluidFixed = 16e6;
 constexpr double kFluidPerNode = 531.0;
 constexpr double kFluidPerNeighbour = 4.0;
 

@@ -14,7 +14,7 @@ sphfem_cli_test(zero_spacing 2 "key 'discretisation\\.spacing': expected a numbe
 sphfem_cli_test(wrong_type 2 "key 'geometry\\.radius': expected a number > 0, found a string"
                 run ${OC} "--set" "geometry.radius=\"big\"")
 sphfem_cli_test(missing_key 2 "missing_key\\.toml: key 'time\\.end': missing" run ${BAD}/missing_key.toml)
-sphfem_cli_test(unknown_enum 2 "key 'sph\\.kernel': expected one of \"wendland_c2\", \"cubic_spline\", found \"gauss\""
+sphfem_cli_test(unknown_enum 2 "key 'sph\\.kernel': expected one of \"wendland_c2\", \"cubic_spline\", \"wendland_c4\", found \"gauss\""
                 run ${OC} --set sph.kernel=gauss)
 sphfem_cli_test(syntax_error 2 "syntax_error\\.toml:3:[0-9]+: TOML syntax error" run ${BAD}/syntax_error.toml)
 sphfem_cli_test(describe_lists_keys 0 "material\\.shear_modulus +357100 +Pa +shear modulus mu" describe ${OC})
@@ -152,13 +152,13 @@ sphfem_cli_test(diff_show_negative 2 "--show: expected a non-negative integer" d
 # machine is refused before anything is allocated, naming the key, the estimate and what is
 # available (it ended in std::bad_alloc, exit 1); describe prints the estimate.
 sphfem_cli_test(memory_preflight_refuses 2
-                "key 'discretisation\\.spacing' = 1e-05 m: the SPH run needs an estimated [0-9.]+ [kMGTPE]?B: [0-9]+ nodes x \\(1302 B \\+ 32\\.5 neighbours x 8\\.1 B\\) \\+ 160 MB fixed, more than the [0-9.]+ [kMGTPE]?B available \\((MemAvailable|cgroup)"
+                "key 'discretisation\\.spacing' = 1e-05 m: the SPH run needs an estimated [0-9.]+ [kMGTPE]?B: [0-9]+ nodes x \\(1302 B \\+ 32\\.5 neighbours x 8\\.1 B\\) \\+ 21 MB fixed, more than the [0-9.]+ [kMGTPE]?B available \\((MemAvailable|cgroup)"
                 run ${OC} --set discretisation.spacing=1e-5)
 sphfem_cli_test(memory_preflight_refuses_fem 2 "the FE run needs an estimated .* available"
                 run ${OC} --solver fem --set discretisation.spacing=1e-5)
 sphfem_cli_test(converge_memory_preflight 2 "key 'discretisation\\.spacing' = 1\\.25e-05 m: the SPH run needs an estimated"
                 converge ${OC} --levels 4 --set discretisation.spacing=1e-4 --out converge_preflight)
-sphfem_cli_test(describe_memory_estimate 0 "# memory \\(sph\\): estimated [0-9.]+ [kMG]B: 2394 nodes x \\(1302 B \\+ 32\\.5 neighbours x 8\\.1 B\\) \\+ 160 MB fixed; available"
+sphfem_cli_test(describe_memory_estimate 0 "# memory \\(sph\\): estimated [0-9.]+ [kMG]B: 2394 nodes x \\(1302 B \\+ 32\\.5 neighbours x 8\\.1 B\\) \\+ 21 MB fixed; available"
                 describe ${OC})
 if(SPHFEM_WITH_FLUIDS)
   sphfem_cli_test(memory_preflight_refuses_fluid 2 "the fluid run needs an estimated .* particles x"

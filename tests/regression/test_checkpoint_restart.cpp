@@ -23,7 +23,7 @@ const std::string kTaylor = std::string(SPHFEM_SOURCE_DIR) + "/cases/taylor_bar/
 const std::string kCylinder = std::string(SPHFEM_SOURCE_DIR) + "/cases/oscillating_cylinder/case.toml";
 const std::string kDamBreak = std::string(SPHFEM_SOURCE_DIR) + "/cases/dam_break_2d/case.toml";
 
-/// The Taylor bar at R/2.5 to `end` (5 us: 370 steps, 880 with time.adaptive), frames every 1 us.
+/// The Taylor bar at R/2.5 to `end` (5 us: 32 steps; 80 us: about 2900), frames every 1 us.
 std::vector<std::string> short_taylor(const std::string& solver, bool adaptive, const char* end = "5e-6")
 {
   std::vector<std::string> a = {"run",   kTaylor, "--solver", solver, "--set", "discretisation.spacing=0.00128",
@@ -42,7 +42,7 @@ std::string checkpointed_run()
     fs::remove_all(out);
     fs::create_directories(out);
     auto args = short_taylor("sph", false);
-    args.insert(args.end(), {"--out", out, "--quiet", "--max-steps", "100", "--checkpoint-interval", "1e9"});
+    args.insert(args.end(), {"--out", out, "--quiet", "--max-steps", "10", "--checkpoint-interval", "1e9"});
     EXPECT_EQ(run(args, out + ".log"), 0) << read_bytes(out + ".log");
     return out;
   }();
@@ -69,8 +69,8 @@ void expect_refused(const std::vector<std::string>& args, const std::string& rea
 
 TEST(CheckpointRestart, SphSolidTaylorBarShortAdaptiveIsBitwise)
 {
-  // Cut at step 333: inside an output interval (~170 steps per microsecond there).
-  expect_restart_bitwise(dir("sph_taylor"), short_taylor("sph", true), 333);
+  // Cut at step 17 of 32: inside an output interval (about 6 steps per microsecond there).
+  expect_restart_bitwise(dir("sph_taylor"), short_taylor("sph", true), 17);
 }
 
 TEST(CheckpointRestart, FluidDamBreak2dShortIsBitwise)
@@ -161,7 +161,7 @@ int interrupt_run(const std::string& d, const std::vector<int>& signals, std::si
                   const std::vector<std::string>& extra = {})
 {
   fs::remove_all(d);
-  auto args = short_taylor("sph", true, "10e-6");
+  auto args = short_taylor("sph", true, "80e-6");
   args.insert(args.end(), {"--out", d, "--threads", "1"});
   args.insert(args.end(), extra.begin(), extra.end());
   const pid_t pid = spawn(args, d + ".log");
@@ -195,13 +195,14 @@ void expect_whole_files(const std::string& d)
 
 }  // namespace
 
-/// The uninterrupted 10 us adaptive Taylor bar the interrupted runs are compared with.
+/// The uninterrupted 80 us Taylor bar the interrupted runs are compared with (long enough, about
+/// 2900 steps, that a signal sent after the first rows arrives mid-run).
 static std::string whole_taylor_10us()
 {
   static const std::string d = [] {
     const std::string out = dir("whole_10us");
     fs::remove_all(out);
-    auto a = short_taylor("sph", true, "10e-6");
+    auto a = short_taylor("sph", true, "80e-6");
     a.insert(a.end(), {"--out", out, "--threads", "1", "--quiet"});
     EXPECT_EQ(run(a, out + ".log"), 0) << read_bytes(out + ".log");
     return out;

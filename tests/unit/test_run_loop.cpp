@@ -164,7 +164,7 @@ TEST(RunLoop, MaxStepsStopsEarlyWithAnOutput)
 // Checkpoint and restart (issue 15 item 4): a run stopped by a signal after a checkpoint and
 // resumed from the saved position and schedule takes exactly the steps (k, dt) and outputs (k, t)
 // of the uninterrupted run, stopped inside an interval and on an interval end, with a fixed and
-// with an adaptive schedule (its stable step a function of the state, here of the step count).
+// with a variable schedule (its stable step a function of the state, here of the step count).
 namespace {
 
 struct Trace {
@@ -240,11 +240,12 @@ TEST(RunLoop, MaxStepsWithCheckpointsSavesBeforeTheLastFrame)
   LoopCheckpoints ck;
   ck.interval = 100.0;  // on, but never crossed
   ck.save = [&](const LoopPosition& p) { events.push_back(-p.k); };
-  run_step_loop(
+  const LoopResult r = run_step_loop(
       sched, rec, quiet(), 1, false, [](long, double, double) {}, [&](long k, double) { events.push_back(k); },
       [](long, double, const LoopResult&) {}, [] { return 0.3; }, ck);
   EXPECT_EQ(events, (std::vector<long>{4, -6, 6}));
-  EXPECT_EQ(sched.n_to_end, 18);  // the restart continues to the end
+  EXPECT_EQ(r.steps_done, 6);
+  EXPECT_DOUBLE_EQ(r.time, 1.5);  // 4 steps of 0.25 s, then 2 of the second interval: a restart continues to 4.5 s
 }
 
 TEST(RunLoop, SmallestStretchIsRotationInvariant)

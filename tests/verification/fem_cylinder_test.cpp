@@ -66,13 +66,14 @@ TEST(FemCylinder, CoarseCylinderRunsOnTheSphNodesWithTheSameClock)
 {
   const SingleThread one_thread;
   const Scene scene = load_scene(std::string(SPHFEM_SOURCE_DIR) + "/cases/oscillating_cylinder/case.toml",
-                                 {"discretisation.spacing=0.16"});
+                                 {"discretisation.spacing=0.16", "time.end=0.05"});
   const std::string dir = "fem_cylinder_pairing";
   std::filesystem::remove_all(dir);
   RunOptions opt;
   opt.out_dir = dir;
   opt.quiet = true;
-  opt.max_steps = 25;  // 2.5 output intervals at this resolution
+  // To 0.05 s, five output intervals: each solver takes its own stable step (docs/method.md, "Time
+  // step"), the outputs land on the same times.
   const auto js = sph::run_sph_solid<3>(scene, opt);
   const auto jf = fem::run_fem_solid<3>(scene, opt);
   EXPECT_EQ(js["n_nodes"], jf["n_nodes"]);

@@ -63,14 +63,16 @@ TEST(MmsSph, J2ElasticBranchNeverYieldsAndMatchesNeoHookean)
   const toml::table ref = toml::parse_file(kDir + "mms_ci.toml");
   const double h0 = ref["ci"]["coarse_spacing"].value<double>().value();
   const auto j2 = run_level("case_j2.toml", h0, "mms_sph_j2");
+  const auto nh = run_level("case.toml", h0, "mms_sph_nh_for_j2");
   EXPECT_EQ(j2["max_equivalent_plastic_strain"].get<double>(), 0.0);
-  // Same W (materials/j2_simo1992.h): the stresses agree with the neo-Hookean run's (stored at this
-  // level in mms_ci.toml) to rounding, ~1e-15 relative per step; 1e-9 leaves room for its growth
-  // over the 110 steps (the particle loops are gathers: thread counts change only the last
-  // reduction of the norms).
+  // Same W (materials/j2_simo1992.h) and the same wave-speed bound on the elastic branch, so the
+  // same steps: the stresses agree with the neo-Hookean run's to rounding, ~1e-15 relative per
+  // step; 1e-9 leaves room for its growth over the run (the particle loops are gathers: thread
+  // counts change only the last reduction of the norms).
+  EXPECT_EQ(j2["n_steps"].get<long>(), nh["n_steps"].get<long>());
   for (const char* key : {"displacement_l2_m", "stress_l2_Pa", "stress_max_Pa"}) {
     const double a = j2["manufactured"][key].get<double>();
-    const double b = ref["ci"][std::string("coarse_") + key].value<double>().value();
+    const double b = nh["manufactured"][key].get<double>();
     EXPECT_NEAR(a, b, 1e-9 * b) << key;
   }
 }

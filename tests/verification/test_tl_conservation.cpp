@@ -18,7 +18,14 @@ TEST(TotalLagrangianConservation, FreeBodyConservesMomentum3D)
   const Scene scene = test_support::scene_from_toml(
       test_support::elastic_box_toml(3, 0.05),
       {"initial.random_velocity=0.5", "initial.angular_velocity=[0.3, -0.2, 1.5]", "initial.spin_centre=[0.1, 0.5, 0.1]",
-       "initial.position_jitter=0.1", "time.end=10.0", "output.interval=0.01"});
+       "initial.position_jitter=0.1", "time.end=10.0", "output.interval=0.01",
+       // Courant 0.15 of the state-based rule (sph/stable_step.h: alpha beta h0 / c_L, beta h0 = 2.2
+       // spacings here): about the step of the former rule at 0.3 (0.3 of the smallest jittered
+       // cell edge). At 0.3 of the new rule the step is 2.8x larger and this jittered cloud
+       // (jitter 0.1, off the lattice beta is derived for) closes its energy to 1.2 %, above the 1 %
+       // asserted below (leap-frog's error grows as dt^2); the subject here is momentum, the energy
+       // check guards stability. The default's accuracy on jittered clouds is an open item of issue 13.
+       "time.courant=0.15"});
   RunOptions opt;
   opt.out_dir = "free_body_3d";
   opt.quiet = true;
