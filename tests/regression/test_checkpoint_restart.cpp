@@ -196,11 +196,14 @@ void expect_whole_files(const std::string& d)
 }  // namespace
 
 /// The uninterrupted 80 us Taylor bar the interrupted runs are compared with (long enough, about
-/// 2900 steps, that a signal sent after the first rows arrives mid-run).
-static std::string whole_taylor_10us()
+/// 2900 steps, that a signal sent after the first rows arrives mid-run). One directory per test:
+/// ctest runs each test in its own process, two at a time, and a shared directory was rewritten by
+/// one while the other compared with it.
+static std::string whole_taylor_80us()
 {
   static const std::string d = [] {
-    const std::string out = dir("whole_10us");
+    const std::string out =
+        dir(std::string("whole_80us_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(out);
     auto a = short_taylor("sph", true, "80e-6");
     a.insert(a.end(), {"--out", out, "--threads", "1", "--quiet"});
@@ -219,7 +222,7 @@ TEST(Interruption, SigintStopsWithACheckpointAndTheRestartIsBitwise)
   EXPECT_TRUE(fs::exists(d + "/sph/checkpoint/state.bin"));
   EXPECT_NE(read_bytes(d + ".log").find("continue with: sphfem run --restart"), std::string::npos);
   ASSERT_EQ(run({"run", "--restart", d, "--threads", "1", "--quiet"}, d + ".log"), 0) << read_bytes(d + ".log");
-  expect_same_outputs(whole_taylor_10us(), d);
+  expect_same_outputs(whole_taylor_80us(), d);
 }
 
 TEST(Interruption, SigtermStopsWith143)
@@ -248,5 +251,5 @@ TEST(Interruption, Kill9LeavesOnlyWholeFilesAndTheRestartFromTheLastCheckpointIs
   expect_whole_files(d);
   ASSERT_TRUE(fs::exists(d + "/sph/checkpoint/state.bin"));
   ASSERT_EQ(run({"run", "--restart", d, "--threads", "1", "--quiet"}, d + ".log"), 0) << read_bytes(d + ".log");
-  expect_same_outputs(whole_taylor_10us(), d);
+  expect_same_outputs(whole_taylor_80us(), d);
 }
