@@ -13,6 +13,7 @@
 // refused with exit 2 and a message naming what was expected.
 // Coarse: h = 0.16 m (357 nodes, seconds), the override is this test's subject (a resolution at
 // which the run is cheap; the floor scales with h^2).
+#include <unistd.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -44,7 +45,9 @@ class ScoreCoarseCylinder : public ::testing::Test {
   static fs::path dir;
   static void SetUpTestSuite()
   {
-    dir = fs::absolute("score_coarse_cylinder");
+    // One directory per process: ctest runs each test of this suite in its own process, two at a
+    // time, and a shared directory was removed by one while the other used it (a skipped test).
+    dir = fs::absolute(fmt::format("score_coarse_cylinder_{}", static_cast<long>(::getpid())));
     fs::remove_all(dir);
     fs::create_directories(dir);
     const std::string c = fmt::format("{}/cases/oscillating_cylinder/case.toml", SPHFEM_SOURCE_DIR);
