@@ -26,6 +26,9 @@ option(SPHFEM_WITH_DEALII "Build the deal.II finite-element reference solver (fe
 option(SPHFEM_WITH_FLUIDS "Build the weakly compressible SPH fluid solver (sph/fluid/)" ON)
 option(SPHFEM_NATIVE "Compile with -march=native" ON)
 option(SPHFEM_BUILD_TESTS "Build the GoogleTest suite" ON)
+# MPI (issue 14): both solvers on partitioned node sets (parallel/). OFF, or no MPI found, builds
+# everything serial (parallel/mpi_env.h answers for one rank).
+option(SPHFEM_WITH_MPI "Build the MPI-parallel solid solvers (OpenMPI + METIS)" ON)
 option(SPHFEM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 # The worked example of docs/extending.md: a quintic Wendland C4 kernel, sph.kernel = "wendland_c4"
 # (cases/CMakeLists.txt: the case key accepts it only with this option).
@@ -45,6 +48,19 @@ find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+
+set(SPHFEM_HAVE_MPI OFF)
+if(SPHFEM_WITH_MPI)
+  find_package(MPI COMPONENTS CXX)
+  find_path(SPHFEM_METIS_INCLUDE_DIR metis.h)
+  find_library(SPHFEM_METIS_LIBRARY metis)
+  if(MPI_CXX_FOUND AND SPHFEM_METIS_INCLUDE_DIR AND SPHFEM_METIS_LIBRARY)
+    set(SPHFEM_HAVE_MPI ON)
+    message(STATUS "MPI ${MPI_CXX_VERSION} and METIS found: building the MPI-parallel solvers")
+  else()
+    message(WARNING "MPI or METIS not found (libopenmpi-dev, libmetis-dev): building serial only")
+  endif()
+endif()
 
 # Where the FE reference plugin lives relative to the prefix, in the build tree (build/lib/sphfem)
 # and the install tree (${prefix}/lib/sphfem): apps/fem_plugin.h looks in <exe dir>/../${SPHFEM_PLUGIN_SUBDIR}.
@@ -85,6 +101,7 @@ endif()
 include(GNUInstallDirs)
 add_subdirectory(materials)
 add_subdirectory(cases)
+add_subdirectory(parallel)
 add_subdirectory(io)
 add_subdirectory(verification)
 add_subdirectory(sph)

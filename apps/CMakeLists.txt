@@ -1,6 +1,6 @@
 add_executable(sphfem main.cpp cmd_run.cpp cmd_describe.cpp cmd_bench.cpp cmd_compare.cpp cmd_converge.cpp cmd_diff.cpp
                fem_plugin.cpp)
-target_link_libraries(sphfem PRIVATE sphfem_sph sphfem_cases sphfem_io CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+target_link_libraries(sphfem PRIVATE sphfem_sph sphfem_cases sphfem_io sphfem_parallel CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 target_link_libraries(sphfem PRIVATE sphfem_compare_lib)
 # The FE reference is not linked: apps/fem_plugin.cpp dlopens sphfem_fem_plugin (fem_reference/)
 # from <exe dir>/../${SPHFEM_PLUGIN_SUBDIR} for --solver fem only (issue 13 item 5).

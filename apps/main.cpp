@@ -7,10 +7,13 @@
 #include "apps/fem_plugin.h"
 #include "cases/case_reader.h"
 #include "cases/run_control.h"
+#include "parallel/mpi_env.h"
 
 int main(int argc, char** argv)
 {
   using namespace sphfem;
+  // MPI only when launched by mpirun (parallel/mpi_env.h); finalised when main returns.
+  parallel::Session mpi_session(argc, argv);
   CLI::App app{"sphfem: corrected-SPH solids and fluids with deal.II finite-element references"};
   app.require_subcommand(1);
   app::add_run_command(app);

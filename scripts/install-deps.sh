@@ -15,6 +15,8 @@ pkgs=(
   libgtest-dev googletest  # 1.12.1  tests
   libbenchmark-dev         # 1.7.1   micro-benchmarks
   libomp-dev               #         OpenMP runtime headers
+  libopenmpi-dev openmpi-bin # 4.1.4 MPI-parallel solvers (parallel/, issue 14); mpirun
+  libmetis-dev             # 5.1.0   the node-set partition (parallel/partition.h)
   python3-matplotlib python3-numpy   # report figures (Debian's /usr/bin/python3)
   python3-sympy            # 1.11.1  verification/generate_mms.py (regenerates the committed MMS source terms)
   # make test-race / make fuzz (docs/DEVELOPING.md): Clang, LLVM's OpenMP runtime with its Archer

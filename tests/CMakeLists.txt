@@ -20,7 +20,7 @@ function(sphfem_test_suite label)
   set(target ${label}_tests)
   add_executable(${target} ${sources})
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${target} PRIVATE sphfem_sph sphfem_cases sphfem_io sphfem_materials GTest::gtest_main
+  target_link_libraries(${target} PRIVATE sphfem_sph sphfem_cases sphfem_io sphfem_parallel sphfem_materials GTest::gtest_main
                         OpenMP::OpenMP_CXX)
   if(TARGET sphfem_compare_lib)
     target_link_libraries(${target} PRIVATE sphfem_compare_lib)
