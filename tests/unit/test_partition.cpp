@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "cases/node_set.h"
+#include "parallel/collectives.h"
 #include "parallel/partition.h"
 
 using namespace sphfem;
@@ -45,3 +46,14 @@ TEST(Partition, MetisPartsCoverOnceLowestOwnerRuleDeterministic)
   }
 }
 #endif
+
+// Serial (one rank) gather: values land at their ids; a set of ids that does not cover the node
+// set is refused (the MPI form is checked by the tests under mpirun, tests/mpi/).
+TEST(Collectives, GatherOwnedPlacesByIdAndChecksCover)
+{
+  const std::vector<std::int32_t> ids{2, 0, 1};
+  const std::vector<double> values{20.0, 0.0, 10.0};
+  EXPECT_EQ(parallel::gather_owned(ids, values, 3), (std::vector<double>{0.0, 10.0, 20.0}));
+  EXPECT_THROW(parallel::gather_owned(ids, values, 4), std::runtime_error);
+  EXPECT_EQ(parallel::min(1.5), 1.5);
+}
