@@ -24,6 +24,7 @@
 #include "io/atomic_file.h"
 #include "io/run_checkpoint.h"
 #include "io/solid_recorder.h"
+#include "parallel/mpi_env.h"
 #ifdef SPHFEM_HAVE_FLUIDS
 #include "sph/fluid/fluid_solver.h"
 #endif
@@ -152,12 +153,16 @@ void run(RunArgs& a)
                     ": fluid scenes (case.physics = \"fluid\") run with the SPH solver only");
   // Before anything is allocated: refuse (exit 2) a case that would not fit (cases/memory_estimate.h).
   const MemoryEstimate memory = preflight_memory(scene, a.solver);
-  if (!a.quiet) fmt::print("memory: estimated {}\n", memory.describe());
+  if (!a.quiet && parallel::rank() == 0) fmt::print("memory: estimated {}\n", memory.describe());
+  if (parallel::size() > 1 && scene.physics == "fluid")  // issue 14 item 7: docs/scaling.md
+    throw CaseError(scene.file + ": fluid scenes run on one rank only (" + parallel::describe() + " given)");
   opt.checkpoint_interval = a.checkpoint_interval >= 0.0 ? a.checkpoint_interval : scene.output.checkpoint_interval;
   opt.interrupt = &g_interrupt;
   if (a.threads > 0) omp_set_num_threads(a.threads);
-  io::make_directories(opt.out_dir);
-  io::write_resolved_case(opt.out_dir, scene);
+  if (parallel::rank() == 0) {  // under MPI rank 0 alone writes (issue 14 item 3)
+    io::make_directories(opt.out_dir);
+    io::write_resolved_case(opt.out_dir, scene);
+  }
   install_interrupt_handlers();
   nlohmann::json entry;
   if (scene.physics == "fluid") {

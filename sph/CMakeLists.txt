@@ -19,5 +19,5 @@ if(SPHFEM_WITH_FLUIDS)
   set_source_files_properties(fluid/fluid_solver.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 endif()
 target_include_directories(sphfem_sph PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(sphfem_sph PUBLIC sphfem_verification sphfem_cases sphfem_io sphfem_materials OpenMP::OpenMP_CXX Eigen3::Eigen fmt::fmt
+target_link_libraries(sphfem_sph PUBLIC sphfem_verification sphfem_cases sphfem_io sphfem_parallel sphfem_materials OpenMP::OpenMP_CXX Eigen3::Eigen fmt::fmt
                       nlohmann_json::nlohmann_json)

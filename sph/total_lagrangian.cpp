@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <algorithm>
+#include <cstring>
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -14,6 +15,10 @@
 #include "io/solid_recorder.h"
 #include "io/run_info.h"
 #include "materials/wave_speed.h"
+#include "parallel/collectives.h"
+#include "parallel/halo.h"
+#include "parallel/partition.h"
+#include "parallel/root_figures.h"
 #include "sph/stable_step.h"
 
 namespace sphfem::sph {
@@ -154,6 +159,7 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
   }
   if constexpr (Law::has_history) passes_.push_back("plastic_history_commit");
   passes_.push_back("leap_frog (Eq. 12)");
+  if (parallel::size() > 1) setup_distributed();
 }
 
 template <int dim, class Law>
@@ -277,6 +283,7 @@ template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::step_to(double t, double dt)
 {
   time_ = t;
+  if (halo_) return fused_step_distributed(dt);  // MPI, more than one rank (setup_distributed)
   if (!hourglass_ && !mms_) return fused_step(dt);
   // The general composition (hourglass control, manufactured source): one parallel loop per pass.
   const std::size_t n = x.size();
@@ -345,6 +352,184 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
 }
 
 template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::setup_distributed()
+{
+  // What the distributed step does not carry yet is refused before anything runs (exit 2).
+  if (hourglass_ || mms_)
+    throw CaseError(fmt::format("{}: {} under MPI ({}): not supported yet; run it on one rank", scene_.file,
+                                hourglass_ ? "sph.hourglass_coefficient > 0" : "[manufactured]",
+                                parallel::describe()));
+  // Every rank computes the same partition (METIS with a fixed seed on the node-set cells) and the
+  // halo from the full reference rows, without communication.
+  const parallel::Partition part = parallel::partition_node_set<dim>(nodes_, parallel::size());
+  halo_ = std::make_shared<parallel::Halo>(grad_.rows.offset, grad_.rows.index, part.node_owner, parallel::rank());
+}
+
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
+{
+  // fused_step on this rank's owned rows: per particle the same bodies in the same order of passes,
+  // so x, v, F, P of an owned particle are bitwise those of the one-rank run (a row's sum runs over
+  // its fixed neighbour order whatever the partition). Between the passes the halo values are
+  // exchanged by the master thread (MPI_THREAD_FUNNELED) while the other threads, then the master,
+  // compute the interior rows (no halo neighbour); the boundary rows follow the exchange:
+  //   1. kick, drift, wall, y_a over the owned rows                  -> start(y)
+  //   2. F, P, Q over the interior rows; finish(y); the boundary rows -> start(Q)
+  //   3. force, gravity, fixed, kick over the interior rows; finish(Q); the boundary rows
+  parallel::Halo& halo = *halo_;
+  const std::int32_t* owned = halo.owned().data();
+  const std::int32_t* interior = halo.interior().data();
+  const std::int32_t* boundary = halo.boundary().data();
+  const std::int64_t n_owned = static_cast<std::int64_t>(halo.owned().size());
+  const std::int64_t n_interior = static_cast<std::int64_t>(halo.interior().size());
+  const std::int64_t n_boundary = static_cast<std::int64_t>(halo.boundary().size());
+  const double half = 0.5 * dt;
+  const double* V = nodes_.volume.data();
+  const Point* X = nodes_.X.data();
+  PaddedVec* y = weighted_displacement_.data();
+  PaddedMat* Qd = Q.data();
+  const RigidWall<dim>* wall = wall_ ? &*wall_ : nullptr;
+  const char* held = wall_held_.empty() ? nullptr : wall_held_.data();
+  const char* fixed = any_fixed_ ? fixed_.data() : nullptr;
+  const bool gravity = gravity_;
+  double energy = 0.0, dissipation = 0.0, wave = 0.0;
+  std::int64_t bad = -1;
+  auto force_and_kick = [&](std::size_t a) __attribute__((always_inline)) {
+    Point aa = internal_acceleration_at(a);
+    if (gravity) aa += g_;  // Eq. (10)
+    if (fixed && fixed[a]) aa.setZero();
+    acc[a] = aa;
+    v[a] += half * aa;  // v^{n+1}, for diagnostics
+  };
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave)
+  {
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n_owned; ++i) {
+      const std::size_t a = static_cast<std::size_t>(owned[i]);
+      v[a] += half * acc[a];  // Eq. (12), v^{n+1/2}
+      x[a] += dt * v[a];      // Eq. (12), x^{n+1}
+      if (wall) wall->enforce_at(x[a], v[a], held && held[a]);  // sph/rigid_wall.h
+      y[a].template head<dim>() = V[a] * (x[a] - X[a]);
+    }
+    // (implicit barrier: every owned y_a is written before it is sent)
+#pragma omp master
+    halo.start(y);
+#pragma omp for schedule(static) nowait
+    for (std::int64_t i = 0; i < n_interior; ++i)
+      stress_at<false>(static_cast<std::size_t>(interior[i]), true, energy, dissipation, bad, wave);
+#pragma omp master
+    halo.finish();
+#pragma omp barrier
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n_boundary; ++i)
+      stress_at<false>(static_cast<std::size_t>(boundary[i]), true, energy, dissipation, bad, wave);
+    // (implicit barrier: every owned Q_a is written before it is sent)
+#pragma omp master
+    halo.start(Qd);
+#pragma omp for schedule(static) nowait
+    for (std::int64_t i = 0; i < n_interior; ++i) force_and_kick(static_cast<std::size_t>(interior[i]));
+#pragma omp master
+    halo.finish();
+#pragma omp barrier
+#pragma omp for schedule(static) nowait
+    for (std::int64_t i = 0; i < n_boundary; ++i) force_and_kick(static_cast<std::size_t>(boundary[i]));
+  }
+  // One reduction for the three maxima (exact in any order): the stable step's modulus (so every
+  // rank takes the one-rank step), the unstable particle, and the stop signal (so every rank stops
+  // after the same step).
+  double m[3] = {wave, static_cast<double>(bad), signal_source_ ? static_cast<double>(*signal_source_) : 0.0};
+  parallel::max_in_place(m, 3);
+  lagrangian_modulus_max_ = m[0];
+  bad_particle_ = static_cast<std::int64_t>(m[1]);
+  if (m[2] != 0.0) agreed_signal_ = static_cast<std::sig_atomic_t>(m[2]);
+  // This rank's share; summed across ranks at the outputs (not bitwise the one-rank sum: its order
+  // changes with the partition, docs/method.md).
+  if constexpr (Law::has_history) plastic_dissipation_ += dissipation;
+}
+
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::start_distributed()
+{
+  // deformation_and_stress(false), check_state(0, 0), accelerations() of the serial start, on the
+  // owned rows with the halo exchanged before each neighbour pass (once: no overlap).
+  parallel::Halo& halo = *halo_;
+  const std::vector<std::int32_t>& owned = halo.owned();
+  const std::int64_t n_owned = static_cast<std::int64_t>(owned.size());
+  for (std::int64_t i = 0; i < n_owned; ++i) {
+    const std::size_t a = static_cast<std::size_t>(owned[i]);
+    weighted_displacement_[a].template head<dim>() = nodes_.volume[a] * (x[a] - nodes_.X[a]);
+  }
+  halo.start(weighted_displacement_.data());
+  halo.finish();
+  double energy = 0.0, dissipation = 0.0, wave = 0.0;
+  std::int64_t bad = -1;
+#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave)
+  for (std::int64_t i = 0; i < n_owned; ++i)
+    stress_at<true>(static_cast<std::size_t>(owned[i]), false, energy, dissipation, bad, wave);
+  double m[2] = {wave, static_cast<double>(bad)};
+  parallel::max_in_place(m, 2);
+  lagrangian_modulus_max_ = m[0];
+  bad_particle_ = static_cast<std::int64_t>(m[1]);
+  check_state(0, 0.0);
+  halo.start(Q.data());
+  halo.finish();
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n_owned; ++i) {
+    const std::size_t a = static_cast<std::size_t>(owned[i]);
+    acc[a] = internal_acceleration_at(a);
+    if (gravity_) acc[a] += g_;  // Eq. (10)
+    if (any_fixed_ && fixed_[a]) acc[a].setZero();
+  }
+}
+
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::gather_to_root()
+{
+  // One record per owned particle: x, v, F and (J2) the history, as bytes (plain data). Rank 0
+  // writes the others' records into its own arrays: it reads x_b, v_b, F_b, history_b of a
+  // non-owned b nowhere in its step (its halo fields y, Q are received every step), so the
+  // outputs see the one-rank state and the step is unchanged.
+  const std::vector<std::int32_t>& owned = halo_->owned();
+  constexpr std::size_t hist = Law::has_history ? sizeof(History) : 0;
+  constexpr std::size_t rec = 2 * sizeof(Point) + sizeof(Mat) + hist;
+  std::vector<unsigned char> mine(owned.size() * rec);
+  for (std::size_t i = 0; i < owned.size(); ++i) {
+    unsigned char* o = mine.data() + i * rec;
+    const std::size_t a = static_cast<std::size_t>(owned[i]);
+    std::memcpy(o, &x[a], sizeof(Point));
+    std::memcpy(o + sizeof(Point), &v[a], sizeof(Point));
+    std::memcpy(o + 2 * sizeof(Point), &F[a], sizeof(Mat));
+    if constexpr (Law::has_history) std::memcpy(o + 2 * sizeof(Point) + sizeof(Mat), &history_[a], hist);
+  }
+  const std::vector<unsigned char> all = parallel::gather_owned_bytes(owned, mine.data(), rec, x.size(), 0);
+  if (all.empty()) return;  // not rank 0
+  for (std::size_t a = 0; a < x.size(); ++a) {
+    const unsigned char* o = all.data() + a * rec;
+    std::memcpy(static_cast<void*>(&x[a]), o, sizeof(Point));
+    std::memcpy(static_cast<void*>(&v[a]), o + sizeof(Point), sizeof(Point));
+    std::memcpy(static_cast<void*>(&F[a]), o + 2 * sizeof(Point), sizeof(Mat));
+    if constexpr (Law::has_history) std::memcpy(static_cast<void*>(&history_[a]), o + 2 * sizeof(Point) + sizeof(Mat), hist);
+  }
+}
+
+template <int dim, class Law>
+RunOptions TotalLagrangianSolid<dim, Law>::distributed_options(const RunOptions& options)
+{
+  RunOptions opt = options;
+  if (!halo_) return opt;
+  // Checkpoints would need the state gathered to rank 0 and scattered back on a restart: refused
+  // (exit 2) until then. A signal still stops the run cleanly (status "interrupted", a last frame).
+  if (options.restart || options.checkpoint_interval > 0.0)
+    throw CaseError(fmt::format("{}: checkpoints and --restart under MPI ({}) are not supported yet: run with "
+                                "--checkpoint-interval 0 (and output.checkpoint_interval = 0), or on one rank",
+                                scene_.file, parallel::describe()));
+  opt.quiet = options.quiet || parallel::rank() != 0;
+  signal_source_ = options.interrupt;
+  opt.interrupt = &agreed_signal_;  // what the run loop reads: the same on every rank after each step
+  return opt;
+}
+
+template <int dim, class Law>
 mms::Errors TotalLagrangianSolid<dim, Law>::manufactured_errors() const
 {
   if constexpr (dim == 3) {
@@ -400,7 +585,8 @@ void TotalLagrangianSolid<dim, Law>::check_state(long step, double time) const
 {
   if (bad_particle_ < 0) return;
   const std::size_t a = static_cast<std::size_t>(bad_particle_);
-  const double J = materials::embed_plane_strain<dim>(F[a]).determinant();
+  double J = materials::embed_plane_strain<dim>(F[a]).determinant();
+  if (halo_) J = parallel::broadcast(J, halo_->owner()[a]);  // F_a is current on its owner only
   throw InstabilityError(fmt::format("unstable at step {} (t = {:.6e} s): particle {} has {} (det F = {:.3e}) at "
                                      "X = ({})",
                                      step, time, a, std::isfinite(J) ? "det F <= 0" : "a non-finite F", J,
@@ -436,13 +622,23 @@ std::vector<Mat3> TotalLagrangianSolid<dim, Law>::deformation_gradient3() const
 }
 
 template <int dim, class Law>
-nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
+nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
 {
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   const std::size_t n = x.size();
-  io::make_directories(opt.out_dir);
-  io::SolidRecorder<dim> rec(opt.out_dir, "sph", scene_, nodes_, mass);
+  // Under MPI (halo_) rank 0 alone holds the recorder and writes, from the state gathered to it at
+  // every output (gather_to_root), so the files are those of a one-rank run; the run loop of every
+  // rank reads rank 0's figures (parallel/root_figures.h).
+  const bool distributed = static_cast<bool>(halo_);
+  const RunOptions opt = distributed_options(options);
+  std::optional<io::SolidRecorder<dim>> recorder;
+  if (parallel::rank() == 0) {
+    io::make_directories(opt.out_dir);
+    recorder.emplace(opt.out_dir, "sph", scene_, nodes_, mass);
+  }
+  io::SolidRecorder<dim>* rec = recorder ? &*recorder : nullptr;
+  parallel::RootRecorderFigures figures;
   auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
   sched.energy_check = !mms_;
 
@@ -463,15 +659,16 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
       opt, scene_, "sph", sched,
       [&](io::StateArchive& ar) {
         checkpoint(ar);
-        rec.checkpoint(ar);
+        rec->checkpoint(ar);
       },
       [&] {
+        if (distributed) return start_distributed();
         deformation_and_stress(false);
         check_state(0, 0.0);
         accelerations();
       });
-  auto write = [&](long step, double t, bool last_frame) {
-    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), plastic_dissipation_);
+  auto record_state = [&](io::SolidRecorder<dim>& r, long step, double t, bool last_frame, double dissipation) {
+    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), dissipation);
     const auto F3 = deformation_gradient3();
     const auto sigma = cauchy_stress();
     std::vector<double> eps;
@@ -487,18 +684,58 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
       errors = manufactured_errors();
       s.manufactured = &errors;
     }
-    rec.record(s, true, last_frame);
+    r.record(s, true, last_frame);
+  };
+  auto write = [&](long step, double t, bool last_frame) {
+    double dissipation = plastic_dissipation_;
+    if (distributed) {  // collective: every rank's owned state to rank 0, the dissipation summed
+      gather_to_root();
+      dissipation = parallel::sum(plastic_dissipation_);
+    }
+    if (rec) record_state(*rec, step, t, last_frame, dissipation);
+    if (distributed) figures.update(rec);
   };
   const auto t_setup = clock::now();
   if (!opt.restart) write(0, 0.0, false);
 
+  // Under MPI every rank's loop reads rank 0's figures, and writes no checkpoint (refused above).
   const LoopResult loop =
-      run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, write, "sph", "particle-step", n, checkpoints.hooks());
-  rec.flush();
+      distributed ? run_solid_steps(*this, sched, figures, opt, scene_.output.progress_every, write, "sph",
+                                    "particle-step", n)
+                  : run_solid_steps(*this, sched, *rec, opt, scene_.output.progress_every, write, "sph",
+                                    "particle-step", n, checkpoints.hooks());
   if (mms_) write_manufactured_state(opt.out_dir + "/sph/manufactured_final.csv");
+  nlohmann::json mpi_fields;
+  if (distributed) {  // collective: the partition and halo figures over the ranks (docs/outputs.md)
+    const parallel::Halo& h = *halo_;
+    const double owned = static_cast<double>(h.owned().size()), recv = static_cast<double>(h.received_nodes());
+    // Per step each rank receives y_b (before Eq. 16) and Q_b (before Eq. 17) of its halo, padded.
+    const double bytes = recv * static_cast<double>(sizeof(PaddedVec) + sizeof(PaddedMat));
+    double mx[6] = {owned, -owned, recv, bytes, static_cast<double>(h.peers()), loop.step_s};
+    parallel::max_in_place(mx, 6);
+    mpi_fields = {{"ranks", parallel::size()},
+                  {"partition", "METIS_PartMeshDual on the node-set cells, node owner = lowest cell owner"},
+                  {"owned_particles_max", mx[0]},
+                  {"owned_particles_min", -mx[1]},
+                  {"halo_particles_max", mx[2]},
+                  {"halo_bytes_per_step_max", mx[3]},
+                  {"halo_bytes_per_step_total", parallel::sum(bytes)},
+                  {"peers_max", mx[4]},
+                  {"step_s_max_rank", mx[5]},
+                  {"peak_rss_bytes_max_rank", parallel::max(static_cast<double>(io::peak_rss_bytes()))}};
+  }
+  if (!rec) {  // ranks other than 0: the status only (rank 0 writes the summary)
+    nlohmann::json j{{"solver", "sph"}, {"status", loop.status}};
+    if (!loop.message.empty()) j["error"] = loop.message;
+    if (loop.status == "unstable") throw InstabilityError(loop.message);
+    return j;
+  }
+  rec->flush();
   const double wall = std::chrono::duration<double>(clock::now() - t_start).count();
-  nlohmann::json j = rec.summary_fields();
+  nlohmann::json j = rec->summary_fields();
   j["solver"] = "sph";
+  j["ranks"] = parallel::size();
+  if (distributed) j["mpi"] = mpi_fields;
   add_loop_fields(j, loop, wall, std::chrono::duration<double>(t_setup - t_start).count());
   j["ns_per_node_step"] = loop.ns_per(n);
   j["cpu_ns_per_node_step"] = loop.cpu_ns_per(n);
@@ -524,7 +761,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
     fmt::print("sph: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/particle-step, "
                "energy error {:.3e}, {}\n",
                loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
-               rec.energy_error(), rec.momentum_report());
+               rec->energy_error(), rec->momentum_report());
   if (loop.status == "unstable") throw InstabilityError(loop.message);
   return j;
 }

@@ -17,6 +17,8 @@
 // velocities also available at whole steps for the diagnostics, and dt from Eq. (13).
 #pragma once
 
+#include <csignal>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -35,6 +37,9 @@
 
 namespace sphfem::io {
 class StateArchive;
+}
+namespace sphfem::parallel {
+class Halo;
 }
 
 namespace sphfem::sph {
@@ -141,6 +146,20 @@ class TotalLagrangianSolid {
   /// fixed + kick; two barriers), used when no hourglass control and no manufactured source is set.
   void fused_step(double dt);
 
+  // MPI (issue 14 item 2; parallel/halo.h): under mpirun with more than one rank, each rank steps
+  // the particles it owns (parallel/partition.h) with the serial per-particle code and receives
+  // the halo values y_b (before Eq. 16) and Q_b (before Eq. 17) of its rows' other particles.
+  /// The partition and the halo (constructor; refuses what the distributed step lacks).
+  void setup_distributed();
+  /// fused_step over the owned rows, exchanging the halo fields overlapped with the interior rows.
+  void fused_step_distributed(double dt);
+  /// The initial F, stress and accelerations over the owned rows (the serial run's start()).
+  void start_distributed();
+  /// Collective: the owned x, v, F and history of every rank into rank 0's arrays (outputs).
+  void gather_to_root();
+  /// The options of a distributed run (refuses checkpoints; rank 0 alone prints; the agreed signal).
+  RunOptions distributed_options(const RunOptions& options);
+
   const Scene& scene_;
   const NodeSet<dim>& nodes_;
   Law law_;
@@ -165,6 +184,10 @@ class TotalLagrangianSolid {
   std::optional<mms::Source> mms_;                  ///< only when scene.manufactured.enabled
   std::vector<std::int32_t> mms_driven_;            ///< driven particles (acc zeroed)
   double time_ = 0.0;                               ///< time of x (and of the last accelerations())
+  std::shared_ptr<parallel::Halo> halo_;            ///< only under MPI with more than one rank
+  /// The stop signal all ranks agreed on (a max-reduction every step) and the flag it reduces.
+  volatile std::sig_atomic_t agreed_signal_ = 0;
+  const volatile std::sig_atomic_t* signal_source_ = nullptr;
 };
 
 /// Builds the node set, dispatches on the material once, runs, and returns the summary entry.
