@@ -40,6 +40,9 @@ sphfem_test_suite(unit)
 sphfem_test_suite(verification)
 sphfem_test_suite(regression)
 sphfem_test_suite(heavy)
+if(SPHFEM_HAVE_MPI)
+  add_subdirectory(mpi)  # sphfem under mpirun (issue 14)
+endif()
 
 # Command-line checks: exit code and message of the sphfem executable.
 # sphfem_cli_test(NAME EXIT_CODE REGEX ARGS...)
