@@ -1,7 +1,8 @@
 # Finite-element reference with deal.II (issue 3): built only when deal.II is found (top level).
 # q1_geometry.cpp is the only deal.II translation unit; the time loop (explicit_solid_{2d,3d}.cpp)
 # sees plain arrays, so the library compiles in about the time of one deal.II file.
-add_library(sphfem_fem STATIC q1_geometry.cpp explicit_solid_2d.cpp explicit_solid_3d.cpp)
+# fem_mpi.cpp (the partitioned run, issue 14) is the other deal.II translation unit.
+add_library(sphfem_fem STATIC q1_geometry.cpp fem_mpi.cpp explicit_solid_2d.cpp explicit_solid_3d.cpp)
 get_target_property(_sphfem_fem_options sphfem_fem COMPILE_OPTIONS)
 deal_ii_setup_target(sphfem_fem)
 # deal_ii_setup_target makes deal.II's own build flags (-O2 -g -pedantic ...) PUBLIC compile options:
@@ -13,7 +14,7 @@ target_include_directories(sphfem_fem PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(sphfem_fem SYSTEM INTERFACE ${DEAL_II_INCLUDE_DIRS})
 # deal_ii_setup_target uses the plain target_link_libraries signature, so this call must too
 # (plain = transitive, as PUBLIC).
-target_link_libraries(sphfem_fem sphfem_verification sphfem_cases sphfem_io sphfem_materials OpenMP::OpenMP_CXX Eigen3::Eigen fmt::fmt
+target_link_libraries(sphfem_fem sphfem_parallel sphfem_verification sphfem_cases sphfem_io sphfem_materials OpenMP::OpenMP_CXX Eigen3::Eigen fmt::fmt
                       nlohmann_json::nlohmann_json)
 
 # The plugin `sphfem` opens for --solver fem (issue 13 item 5; fem_reference/fem_plugin_abi.h,
@@ -22,7 +23,7 @@ target_link_libraries(sphfem_fem sphfem_verification sphfem_cases sphfem_io sphf
 # takes in are compiled position-independent; -fno-semantic-interposition keeps -fPIC's code
 # (inlining within a translation unit) that of the executables' default -fPIE. Only the entry
 # point is exported (--exclude-libs hides the archives' symbols, -Bsymbolic binds the rest locally).
-foreach(_lib sphfem_fem sphfem_verification sphfem_cases sphfem_io)
+foreach(_lib sphfem_fem sphfem_parallel sphfem_verification sphfem_cases sphfem_io)
   set_property(TARGET ${_lib} PROPERTY POSITION_INDEPENDENT_CODE ON)
   target_compile_options(${_lib} PRIVATE -fno-semantic-interposition)
 endforeach()

@@ -88,6 +88,16 @@
 //   Runaway detection: det F_q <= 0 or a non-finite stress/energy stops the run with an
 //   InstabilityError naming step, time and element; so does an energy error above 50 %. The last good
 //   output is kept and the summary records status "unstable".
+// MPI (issue 14; docs/method.md, "MPI"): under mpirun with more than one rank every rank holds the
+//   whole node set (a deal.II parallel::shared::Triangulation partitioned by parallel/partition.h)
+//   and advances only its owned nodes; it computes the forces of every cell holding one of them
+//   (its own cells and one ghost layer, redundantly) and sums them per node in the serial order,
+//   after one ghost exchange of positions per step (fem_mpi.h). The stable step is a max-reduction
+//   (exact; the step's only collective), the strain energy and dissipation are per-rank sums over
+//   owned cells reduced at outputs (rounding only: strain_energy() is this rank's share); rank 0
+//   gathers the nodal state at outputs and writes them with the serial recorder (rank_recorder.h).
+//   Positions, velocities, the step sequence and everything computed from them are therefore
+//   bitwise those of the 1-rank run (tests/mpi/fem_mpi.cmake).
 #pragma once
 
 #include <chrono>
@@ -103,6 +113,7 @@
 #include "cases/node_set.h"
 #include "cases/run_control.h"
 #include "cases/scene.h"
+#include "fem_reference/fem_mpi.h"
 #include "fem_reference/q1_geometry.h"
 #include "materials/solid_material.h"
 #include "verification/manufactured.h"
@@ -245,6 +256,9 @@ class ExplicitSolid {
   std::vector<Point> mms_points_;           ///< X_q for its stress errors (built only with mms_)
   std::int64_t bad_element_ = -1;
   std::vector<std::string> passes_;
+  /// This rank's share of a run on more than one MPI rank (fem_mpi.h; banner, "MPI"), else null:
+  /// node loops run over its owned nodes, the element loop over its owned and ghost cells.
+  std::shared_ptr<const FemDistribution<dim>> dist_;
 };
 
 /// Builds the node set, dispatches on the material once, runs, and returns the summary entry.

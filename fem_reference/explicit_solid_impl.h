@@ -18,6 +18,7 @@
 #include "cases/initial_conditions.h"
 #include "cases/run_loop.h"
 #include "fem_reference/explicit_solid.h"
+#include "fem_reference/rank_recorder.h"
 #include "io/atomic_file.h"
 #include "io/run_info.h"
 #include "io/run_checkpoint.h"
@@ -289,6 +290,11 @@ ExplicitSolid<dim, Law>::ExplicitSolid(const Scene& scene, const NodeSet<dim>& n
   }
 
   if (scene.manufactured.enabled) setup_manufactured();
+  if (parallel::size() > 1) {  // banner, "MPI"
+    if (mms_) throw CaseError(scene.file + ": [manufactured] runs on one MPI rank only");
+    dist_ = std::make_shared<const FemDistribution<dim>>(
+        make_fem_distribution<dim>(nodes, parallel::partition_node_set<dim>(nodes, parallel::size())));
+  }
 
   wave_speed_ = std::sqrt(law_.p_wave_modulus() / scene.material.density);
   courant_ = scene.time.courant > 0.0 ? scene.time.courant : kFemCourant;
@@ -378,15 +384,27 @@ double ExplicitSolid<dim, Law>::element_forces(bool commit)
   double* cf = cell_force_.data();
   double energy = 0.0, dissipation = 0.0, wave_rate = 0.0;
   std::int64_t bad = -1;
-#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave_rate) if (nc > detail::kParallelMin)
-  for (std::size_t c = 0; c < nc; ++c) {
+  // On MPI ranks: the owned and ghost cells; the sums and maxima over the owned ones (banner, "MPI").
+  const std::int32_t* cells = dist_ ? dist_->cells.data() : nullptr;
+  const char* owned = dist_ ? dist_->cell_owned.data() : nullptr;
+  const std::size_t n_loop = dist_ ? dist_->cells.size() : nc;
+#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave_rate) if (n_loop > detail::kParallelMin)
+  for (std::size_t k = 0; k < n_loop; ++k) {
+    const std::size_t c = cells ? static_cast<std::size_t>(cells[k]) : k;
     const detail::CellSums r = cell_kernel<dim, Law, mean_dilatation>(
         geom_, law_, c, xc, old ? old + c * nq : nullptr, updated ? updated + c * nq : nullptr, cf + c * nv * dim,
         nullptr);
+    if (owned && !owned[k]) continue;
     energy += r.energy;
     dissipation += r.dissipation;
     wave_rate = std::max(wave_rate, r.wave_rate);
     if (!r.ok) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(c));
+  }
+  if (dist_) {  // one max-reduction a step (exact in any order); the energy sums wait for outputs
+    double m[2] = {static_cast<double>(bad), wave_rate};
+    max_in_place(m, 2);
+    bad = static_cast<std::int64_t>(m[0]);
+    wave_rate = m[1];
   }
   bad_element_ = bad;
   wave_rate_max_ = wave_rate;
@@ -407,8 +425,11 @@ double ExplicitSolid<dim, Law>::internal_forces(bool commit)
   const double* cf = cell_force_.data();
   const std::int64_t* offset = geom_.node_offset.data();
   const std::int32_t* slot = geom_.node_slots.data();
-#pragma omp parallel for schedule(static) if (n > detail::kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+  const std::int32_t* own = dist_ ? dist_->owned_nodes.data() : nullptr;  // MPI: the owned nodes
+  const std::size_t n_loop = dist_ ? dist_->owned_nodes.size() : n;
+#pragma omp parallel for schedule(static) if (n_loop > detail::kParallelMin)
+  for (std::size_t j = 0; j < n_loop; ++j) {
+    const std::size_t i = own ? static_cast<std::size_t>(own[j]) : j;
     Point f = Point::Zero();
     for (std::int64_t k = offset[i]; k < offset[i + 1]; ++k)
       for (int d = 0; d < dim; ++d) f[d] += cf[static_cast<std::size_t>(slot[k]) * dim + d];
@@ -443,8 +464,11 @@ void ExplicitSolid<dim, Law>::step_to(double t_new, double dt)
   const Point p = wall_point_, nrm = wall_normal_;
   const char* held = wall_held_.empty() ? nullptr : wall_held_.data();
   long projected = 0;
-#pragma omp parallel for schedule(static) reduction(+ : projected) if (n > detail::kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+  const std::int32_t* own = dist_ ? dist_->owned_nodes.data() : nullptr;  // MPI: the owned nodes
+  const std::size_t n_loop = dist_ ? dist_->owned_nodes.size() : n;
+#pragma omp parallel for schedule(static) reduction(+ : projected) if (n_loop > detail::kParallelMin)
+  for (std::size_t j = 0; j < n_loop; ++j) {
+    const std::size_t i = own ? static_cast<std::size_t>(own[j]) : j;
     v[i] += half * acc[i];  // Eq. (12), v^{n+1/2}
     x[i] += dt * v[i];      // Eq. (12), x^{n+1}
     if (!wall) continue;
@@ -464,7 +488,8 @@ void ExplicitSolid<dim, Law>::step_to(double t_new, double dt)
     if (vn < 0.0) v[i] -= vn * nrm;
     ++projected;
   }
-  wall_projections_ += projected;
+  wall_projections_ += projected;  // this rank's (reduced for the summary)
+  if (dist_) dist_->update_ghosts(x.front().data());  // x^{n+1} of the ghost nodes (fem_mpi.h)
   if constexpr (dim == 3)
     if (mms_) mms_->drive(t_new, x, v);  // x^{n+1} = phi(X, t_{n+1}), v = dphi/dt on the driven nodes
   const bool last_kick = !mms_;
@@ -475,8 +500,9 @@ void ExplicitSolid<dim, Law>::step_to(double t_new, double dt)
   const double* cf = cell_force_.data();
   const std::int64_t* offset = geom_.node_offset.data();
   const std::int32_t* slot = geom_.node_slots.data();
-#pragma omp parallel for schedule(static) if (n > detail::kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+#pragma omp parallel for schedule(static) if (n_loop > detail::kParallelMin)
+  for (std::size_t j = 0; j < n_loop; ++j) {
+    const std::size_t i = own ? static_cast<std::size_t>(own[j]) : j;
     Point f = Point::Zero();
     for (std::int64_t k = offset[i]; k < offset[i + 1]; ++k)
       for (int d = 0; d < dim; ++d) f[d] += cf[static_cast<std::size_t>(slot[k]) * dim + d];
@@ -597,13 +623,14 @@ void ExplicitSolid<dim, Law>::check_state(long step, double time) const
 }
 
 template <int dim, class Law>
-nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
+nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
 {
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   const std::size_t n = x.size(), nc = geom_.n_cells;
+  const RunOptions opt = dist_ ? distributed_options(options) : options;
   io::make_directories(opt.out_dir);
-  io::SolidRecorder<dim> rec(opt.out_dir, "fem", scene_, nodes_, mass);
+  RankRecorder<dim> rec(dist_ != nullptr, opt.out_dir, "fem", scene_, nodes_, mass);  // rank 0 writes
 
   // The SPH side's schedule (cases/run_loop.h): outputs land on whole steps.
   auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
@@ -638,7 +665,9 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
       });
   mms::Errors mms_errors;
   auto write = [&](long step, double t, bool last_frame) {
-    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy_, plastic_dissipation_);
+    // On MPI ranks the energies are this rank's owned cells' (summed here, in rank order: rounding only).
+    auto s = io::SolidState<dim>::at(step, t, x, v, dist_ ? parallel::sum(strain_energy_) : strain_energy_,
+                                     dist_ ? parallel::sum(plastic_dissipation_) : plastic_dissipation_);
     const QuadratureFields qf = quadrature_fields();
     if (mms_) {
       mms_errors = manufactured_errors(qf);
@@ -655,6 +684,19 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
       // The maximum over the Gauss points, not over the (averaged) nodal values.
       s.max_equivalent_plastic_strain =
           *std::max_element(qf.equivalent_plastic_strain.begin(), qf.equivalent_plastic_strain.end());
+    }
+    if (dist_) {  // rank 0 records the owned values of every rank, in node order
+      const auto gx = gather_nodal(*dist_, x), gv = gather_nodal(*dist_, v);
+      const auto gF = gather_nodal(*dist_, F_nodes), gsigma = gather_nodal(*dist_, sigma_nodes);
+      s.x = &gx, s.v = &gv, s.deformation_gradient = &gF, s.cauchy_stress = &gsigma;
+      std::vector<double> geps;
+      if constexpr (Law::has_history) {
+        geps = gather_nodal(*dist_, eps_nodes);
+        s.equivalent_plastic_strain = &geps;
+        s.max_equivalent_plastic_strain = parallel::max(s.max_equivalent_plastic_strain);
+      }
+      rec.record(s, true, last_frame);
+      return;
     }
     rec.record(s, true, last_frame);
   };
@@ -680,13 +722,21 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   j["cpu_ns_per_element_step"] = loop.cpu_ns_per(nc);
   j["passes"] = passes_;
   if (mms_) j["manufactured"]["stress_points"] = "every Gauss point (2x2x2 per cell), weights JxW, Peff";
-  if (wall_) j["wall_projections"] = wall_projections_;
-  j["plastic_dissipation_J"] = plastic_dissipation_;
+  if (wall_) j["wall_projections"] = dist_ ? parallel::sum(static_cast<long long>(wall_projections_)) : wall_projections_;
+  j["ranks"] = parallel::size();
+  j["plastic_dissipation_J"] = dist_ ? parallel::sum(plastic_dissipation_) : plastic_dissipation_;
   j["geometry_storage_bytes"] = geom_.bytes();
   j["dealii_version"] = dealii_version();
   j["peak_rss_bytes"] = io::peak_rss_bytes();
   j["machine"] = io::machine_description();
-  io::update_summary(opt.out_dir, "fem", j);
+  if (dist_) {
+    j["mpi"] = {{"partition", "METIS_PartMeshDual on the node-set cells (parallel/partition.h)"},
+                {"triangulation", "parallel::shared::Triangulation, artificial cells beyond the ghost layer"},
+                {"ghost_bytes_per_step_max", parallel::max(static_cast<double>(dist_->ghost_bytes()))},
+                {"ghost_bytes_per_step_sum", parallel::sum(static_cast<double>(dist_->ghost_bytes()))},
+                {"cells_computed_max", parallel::max(static_cast<double>(dist_->cells.size()))}};
+  }
+  if (rec.writes()) io::update_summary(opt.out_dir, "fem", j);
   if (!opt.quiet)
     fmt::print("fem: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/element-step "
                "({:.1f} CPU ns/element-step over {} threads), energy error {:.3e}, {}\n",

@@ -11,6 +11,7 @@
 #include "cases/scene.h"
 #include "fem_reference/explicit_solid.h"
 #include "io/build_info.h"
+#include "parallel/mpi_env.h"
 
 namespace {
 
@@ -18,6 +19,11 @@ int run_solid(const sphfem::Scene* scene, const sphfem::RunOptions* options, sph
               sphfem_text_sink error, void* context) noexcept
 {
   try {
+    // Under mpirun: adopt the MPI the executable initialised (this plugin has its own copy of
+    // parallel/, so its rank and size are set here; parallel/mpi_env.cpp).
+    int argc = 0;
+    char** argv = nullptr;
+    const sphfem::parallel::Session mpi(argc, argv);
     const nlohmann::json entry = scene->dimension == 3 ? sphfem::fem::run_fem_solid<3>(*scene, *options)
                                                        : sphfem::fem::run_fem_solid<2>(*scene, *options);
     summary(context, entry.dump().c_str());

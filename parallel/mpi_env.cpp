@@ -9,6 +9,7 @@ namespace sphfem::parallel {
 
 namespace {
 bool g_active = false;
+bool g_adopted = false;  // MPI initialised by another copy of this library (the FE plugin's host)
 int g_rank = 0;
 int g_size = 1;
 }  // namespace
@@ -25,6 +26,16 @@ Session::Session(int& argc, char**& argv)
 {
 #ifdef SPHFEM_HAVE_MPI
   if (!launched_under_mpi()) return;
+  // The FE plugin carries its own copy of this library (fem_reference/CMakeLists.txt): its Session
+  // adopts the MPI that the executable's Session initialised, and leaves finalising to it.
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (initialised) {
+    g_active = g_adopted = true;
+    MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+    return;
+  }
   int provided = 0;
   if (MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS)
     throw std::runtime_error("MPI_Init_thread failed");
@@ -42,7 +53,7 @@ Session::Session(int& argc, char**& argv)
 Session::~Session()
 {
 #ifdef SPHFEM_HAVE_MPI
-  if (g_active) {
+  if (g_active && !g_adopted) {
     int finalised = 0;
     MPI_Finalized(&finalised);
     if (!finalised) MPI_Finalize();

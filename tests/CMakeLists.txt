@@ -51,3 +51,8 @@ function(sphfem_cli_test name code regex)
   set_tests_properties(cli.${name} PROPERTIES LABELS unit)
 endfunction()
 include(${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_tests.cmake)
+
+# The FE reference under mpirun (issue 14): only with MPI and the deal.II plugin.
+if(SPHFEM_HAVE_MPI AND TARGET sphfem_fem_plugin)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/mpi/fem_mpi_tests.cmake)
+endif()

@@ -1,0 +1,31 @@
+# One FE identity check under mpirun (issue 14 item 4), run by ctest (fem_mpi_tests.cmake):
+#   cmake -DEXE=sphfem -DMPIEXEC=mpirun -DPYTHON=python3 -DCOMPARE=fem_compare_ranks.py -DCASE=case.toml
+#         "-DSETS=key=value;..." -DRANKS=2 -DWORKDIR=dir -P fem_mpi_run.cmake
+# runs the case with --solver fem on 1 rank (the reference, once per WORKDIR) and on RANKS ranks,
+# and compares them with fem_compare_ranks.py (bitwise; energies within their derived bound).
+set(_sets)
+foreach(_s IN LISTS SETS)
+  list(APPEND _sets --set ${_s})
+endforeach()
+set(ENV{OMPI_ALLOW_RUN_AS_ROOT} 1)
+set(ENV{OMPI_ALLOW_RUN_AS_ROOT_CONFIRM} 1)
+set(ENV{OMP_NUM_THREADS} 1)
+# On a shared 2-core host the ranks must yield while they wait (busy polling of several ranks per
+# core stalls every collective for a scheduler time slice).
+set(ENV{OMPI_MCA_mpi_yield_when_idle} 1)
+set(_mpi ${MPIEXEC} --oversubscribe --bind-to none)
+function(_run n dir)
+  file(REMOVE_RECURSE ${dir})
+  execute_process(COMMAND ${_mpi} -np ${n} ${EXE} run ${CASE} --solver fem --quiet --out ${dir} ${_sets}
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "mpirun -np ${n}: exit ${rc}\n${out}\n${err}")
+  endif()
+endfunction()
+file(MAKE_DIRECTORY ${WORKDIR})
+_run(1 ${WORKDIR}/ranks1)
+_run(${RANKS} ${WORKDIR}/ranks${RANKS})
+execute_process(COMMAND ${PYTHON} ${COMPARE} ${WORKDIR}/ranks1 ${WORKDIR}/ranks${RANKS} RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "the ${RANKS}-rank FE run departs from the 1-rank run (above)")
+endif()

@@ -1,0 +1,25 @@
+# The FE reference on 2, 3, 4 MPI ranks against its 1-rank run (issue 14 item 4): the cylinder and
+# the Taylor bar at R/2.5, each at its gold settings (tests/gold/*/commands), whole runs. Included by
+# tests/CMakeLists.txt only with MPI and deal.II. RUN_SERIAL: a test's ranks fill the machine.
+find_program(SPHFEM_MPIEXEC NAMES mpirun mpiexec)
+find_program(SPHFEM_PYTHON3 NAMES python3)
+if(SPHFEM_MPIEXEC AND SPHFEM_PYTHON3)
+  set(_cases
+      "cylinder|${PROJECT_SOURCE_DIR}/cases/oscillating_cylinder/case.toml|discretisation.spacing=0.16"
+      "taylor_bar|${PROJECT_SOURCE_DIR}/cases/taylor_bar/case.toml|discretisation.spacing=0.00128")
+  foreach(_c IN LISTS _cases)
+    string(REPLACE "|" ";" _f "${_c}")
+    list(GET _f 0 _name)
+    list(GET _f 1 _case)
+    list(GET _f 2 _sets)
+    foreach(_n 2 3 4)
+      add_test(NAME mpi.fem_${_name}_ranks${_n}
+               COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:sphfem> -DMPIEXEC=${SPHFEM_MPIEXEC}
+                       -DPYTHON=${SPHFEM_PYTHON3} -DCOMPARE=${CMAKE_CURRENT_LIST_DIR}/fem_compare_ranks.py
+                       -DCASE=${_case} -DSETS=${_sets} -DRANKS=${_n}
+                       -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/mpi_fem_${_name}_${_n}
+                       -P ${CMAKE_CURRENT_LIST_DIR}/fem_mpi_run.cmake)
+      set_tests_properties(mpi.fem_${_name}_ranks${_n} PROPERTIES LABELS verification RUN_SERIAL TRUE)
+    endforeach()
+  endforeach()
+endif()
