@@ -6,6 +6,9 @@
 
 #include <fmt/format.h>
 #include <omp.h>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
 
 #include "cases/initial_conditions.h"
 #include "cases/run_loop.h"
@@ -25,48 +28,127 @@ namespace {
 /// The inner loop of both neighbour passes, over the entries k in [begin, end) of row a:
 ///   Out = sum_k  y_{b_k} (x) w_k   (Eq. 16: y = V u padded, Out a padded dim x dim matrix), or
 ///   Out = sum_k  Q_{b_k} w_k       (Eq. 17: Q padded dim x dim, Out a padded vector),
-/// with b_k = index[k] and the kernel gradient recomputed from the stored factor,
-/// w_k = f_k (X_a - X_b) (ReferenceGradients::kernel_gradient), on padded reference positions.
-/// Each entry is dim packet FMAs. Four partial sums (entries k mod 4) keep 4 dim independent FMA
-/// chains in flight: with one chain the loop runs at the FMA latency (4 cycles a pair), 2.3x slower.
+/// with b_k = index[k] and the kernel gradient w_k = f_k d_k, d_k = X_a - X_b, from the stored
+/// factor f_k (ReferenceGradients::kernel_gradient) and the padded reference positions.
+/// Associated so that no entry needs a lane shuffle of a vector: with the components d_kj as
+/// scalars (X_b's components read as scalars, broadcast by the load),
+///   Eq. (16): Out.col(j) += (f_k y_b) d_kj         one multiply + dim FMAs per entry,
+///   Eq. (17): Out += f_k sum_j Q_b.col(j) d_kj     one multiply + dim FMAs per entry,
+/// instead of forming w_k as a vector and broadcasting its lanes (dim shuffles per entry; 40 % of
+/// the cycles of both passes, issue 13 note). The products are the same numbers regrouped:
+/// f (y d) for (f d) y rounds differently at the last bit, no more (docs/method.md, "Where the
+/// time goes"); d_k = -d_{b a} stays exact, so the pair terms of Eq. (17) still cancel to rounding.
+/// Partial sums, set by the dependency chains (FMA latency 4 cycles, 2 FMA pipes, 16 ymm):
+/// Eq. (16) adds one FMA to each of dim column registers per entry, two partial sums (entries
+/// k mod 2) keep 2 dim chains in flight (four spilled one of 12 accumulators to the stack);
+/// Eq. (17) forms the entry's sum first and adds it with one FMA, four partial sums (k mod 4).
 template <class Out, class Index, class In, class PaddedVec>
 SPHFEM_ALWAYS_INLINE Out row_gather(std::int64_t begin, std::int64_t end, const Index& index,
                                     const GradientScalar* f, const PaddedVec* X, const PaddedVec& Xa, const In* in)
 {
-  constexpr int dim = In::ColsAtCompileTime == 1 ? Out::ColsAtCompileTime : In::ColsAtCompileTime;
+  constexpr bool deformation = int(In::ColsAtCompileTime) == 1;  // Eq. (16), else Eq. (17)
+  constexpr int dim = deformation ? int(Out::ColsAtCompileTime) : int(In::ColsAtCompileTime);
+#if defined(__AVX2__) && defined(__FMA__)
+  if constexpr (dim == 3 && int(PaddedVec::RowsAtCompileTime) == 4) {
+    // The same association with AVX2 intrinsics: X_b's components as broadcast loads (no shuffle
+    // port: GCC turned the generic form below into a scalar subtract + a register broadcast).
+    const __m256d xa0 = _mm256_set1_pd(Xa[0]), xa1 = _mm256_set1_pd(Xa[1]), xa2 = _mm256_set1_pd(Xa[2]);
+    auto factor = [&](std::int64_t k) __attribute__((always_inline)) {
+      return _mm256_cvtps_pd(_mm_broadcast_ss(f + k));  // f_k in 4 lanes, by a load and a convert
+    };
+    if constexpr (deformation) {
+      __m256d s[2][3] = {{_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd()},
+                         {_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd()}};
+      auto add = [&](__m256d* acc, std::int64_t k) __attribute__((always_inline)) {
+        const std::int64_t b = index[k];
+        const double* Xb = X[b].data();
+        const __m256d fy = _mm256_mul_pd(factor(k), _mm256_load_pd(in[b].data()));  // f_k y_b
+        acc[0] = _mm256_fmadd_pd(fy, _mm256_sub_pd(xa0, _mm256_broadcast_sd(Xb)), acc[0]);
+        acc[1] = _mm256_fmadd_pd(fy, _mm256_sub_pd(xa1, _mm256_broadcast_sd(Xb + 1)), acc[1]);
+        acc[2] = _mm256_fmadd_pd(fy, _mm256_sub_pd(xa2, _mm256_broadcast_sd(Xb + 2)), acc[2]);
+      };
+      std::int64_t k = begin;
+      for (; k + 1 < end; k += 2) {
+        add(s[0], k);
+        add(s[1], k + 1);
+      }
+      if (k < end) add(s[0], k);
+      Out r;
+      for (int j = 0; j < 3; ++j) _mm256_store_pd(r.col(j).data(), _mm256_add_pd(s[0][j], s[1][j]));
+      return r;
+    } else {
+      __m256d s[4] = {_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd()};
+      auto add = [&](__m256d& acc, std::int64_t k) __attribute__((always_inline)) {
+        const std::int64_t b = index[k];
+        const double* Xb = X[b].data();
+        const double* Qb = in[b].data();  // column-major 4 x 3: column j at Qb + 4 j
+        __m256d t = _mm256_mul_pd(_mm256_load_pd(Qb), _mm256_sub_pd(xa0, _mm256_broadcast_sd(Xb)));
+        t = _mm256_fmadd_pd(_mm256_load_pd(Qb + 4), _mm256_sub_pd(xa1, _mm256_broadcast_sd(Xb + 1)), t);
+        t = _mm256_fmadd_pd(_mm256_load_pd(Qb + 8), _mm256_sub_pd(xa2, _mm256_broadcast_sd(Xb + 2)), t);
+        acc = _mm256_fmadd_pd(factor(k), t, acc);  // f_k Q_b d_k
+      };
+      std::int64_t k = begin;
+      for (; k + 3 < end; k += 4) {
+        add(s[0], k);
+        add(s[1], k + 1);
+        add(s[2], k + 2);
+        add(s[3], k + 3);
+      }
+      for (; k < end; ++k) add(s[0], k);
+      Out r;
+      _mm256_store_pd(r.data(), _mm256_add_pd(_mm256_add_pd(s[0], s[1]), _mm256_add_pd(s[2], s[3])));
+      return r;
+    }
+  }
+#endif
   auto add = [&](Out& acc, std::int64_t k) __attribute__((always_inline)) {
-    const std::int32_t b = index[k];
-    const PaddedVec w = static_cast<double>(f[k]) * (Xa - X[b]);  // w_ab, padding lanes 0
+    const std::int64_t b = index[k];
+    const double fk = static_cast<double>(f[k]);
+    const double* Xb = X[b].data();
     const In& v = in[b];
-    for (int j = 0; j < dim; ++j) {
-      if constexpr (In::ColsAtCompileTime == 1)
-        acc.col(j) += v * w[j];  // y_b (x) w_ab, column j
-      else
-        acc += v.col(j) * w[j];  // Q_b w_ab
+    if constexpr (deformation) {
+      const PaddedVec fy = fk * v;                                         // f_k y_b
+      for (int j = 0; j < dim; ++j) acc.col(j) += fy * (Xa[j] - Xb[j]);  // (f_k y_b) d_kj
+    } else {
+      Out t = v.col(0) * (Xa[0] - Xb[0]);
+      for (int j = 1; j < dim; ++j) t += v.col(j) * (Xa[j] - Xb[j]);  // Q_b d_k
+      acc += fk * t;
     }
   };
-  Out s0 = Out::Zero(), s1 = Out::Zero(), s2 = Out::Zero(), s3 = Out::Zero();
   std::int64_t k = begin;
-  for (; k + 3 < end; k += 4) {
-    add(s0, k);
-    add(s1, k + 1);
-    add(s2, k + 2);
-    add(s3, k + 3);
+  if constexpr (deformation) {
+    Out s0 = Out::Zero(), s1 = Out::Zero();
+    for (; k + 1 < end; k += 2) {
+      add(s0, k);
+      add(s1, k + 1);
+    }
+    if (k < end) add(s0, k);
+    return s0 + s1;
+  } else {
+    Out s0 = Out::Zero(), s1 = Out::Zero(), s2 = Out::Zero(), s3 = Out::Zero();
+    for (; k + 3 < end; k += 4) {
+      add(s0, k);
+      add(s1, k + 1);
+      add(s2, k + 2);
+      add(s3, k + 3);
+    }
+    for (; k < end; ++k) add(s0, k);
+    return (s0 + s1) + (s2 + s3);
   }
-  for (; k < end; ++k) add(s0, k);
-  return (s0 + s1) + (s2 + s3);
 }
 
 /// The neighbour b of entry k: rows.index[k], or a + index_delta[k] (corrected_gradient.h), the
 /// same b either way (so the same sums); the delta form streams 2 bytes per pair instead of 4.
+/// Returned as 64-bit, the width of the address arithmetic (a 32-bit sum cost one more sign
+/// extension per pair and use).
 struct Index32 {
   const std::int32_t* index;
-  SPHFEM_ALWAYS_INLINE std::int32_t operator[](std::int64_t k) const { return index[k]; }
+  SPHFEM_ALWAYS_INLINE std::int64_t operator[](std::int64_t k) const { return index[k]; }
 };
 struct Index16 {
   const std::int16_t* delta;
-  std::int32_t a;
-  SPHFEM_ALWAYS_INLINE std::int32_t operator[](std::int64_t k) const { return a + delta[k]; }
+  std::int64_t a;
+  SPHFEM_ALWAYS_INLINE std::int64_t operator[](std::int64_t k) const { return a + delta[k]; }
 };
 
 /// row_gather over row a of the reference gradients, with the 16-bit deltas when they were built.
@@ -77,7 +159,7 @@ SPHFEM_ALWAYS_INLINE Out reference_row_gather(const ReferenceGradients<dim>& g, 
   const std::int64_t begin = g.rows.offset[a], end = g.rows.offset[a + 1];
   const GradientScalar* f = g.kernel_factor.data();
   if (!g.index_delta.empty())
-    return row_gather<Out>(begin, end, Index16{g.index_delta.data(), static_cast<std::int32_t>(a)}, f, X, X[a], in);
+    return row_gather<Out>(begin, end, Index16{g.index_delta.data(), static_cast<std::int64_t>(a)}, f, X, X[a], in);
   return row_gather<Out>(begin, end, Index32{g.rows.index.data()}, f, X, X[a], in);
 }
 
