@@ -239,10 +239,7 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
 }
 
 template <int dim, class Law>
-template <bool with_energy>
-SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t a, bool commit, double& energy,
-                                                                    double& dissipation, std::int64_t& bad,
-                                                                    double& wave)
+SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::deformation_at(std::size_t a)
 {
   // Eq. (16), F_a = sum_b x_b (x) g_b(X_a), written with the displacement u = x - X and the
   // plain gradients ghat_ab = V_b w_ab (corrected_gradient.h):
@@ -254,9 +251,18 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t 
   // the round-off scales with |u| instead of |x|.
   const PaddedMat A = reference_row_gather<PaddedMat>(grad_, a, reference_position_.data(), weighted_displacement_.data());
   const Point& Xa = nodes_.X[a];
-  const Mat Fa = Mat::Identity() +
-                 (A.template topRows<dim>() - (x[a] - Xa) * grad_.self_sum[a].transpose()) * grad_.correction[a].transpose();
-  F[a] = Fa;
+  F[a] = Mat::Identity() +
+         (A.template topRows<dim>() - (x[a] - Xa) * grad_.self_sum[a].transpose()) * grad_.correction[a].transpose();
+}
+
+template <int dim, class Law>
+template <bool with_energy>
+SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t a, bool commit, double& energy,
+                                                                    double& dissipation, std::int64_t& bad,
+                                                                    double& wave)
+{
+  // P_a = dW/dF (Eq. 18) at F_a of deformation_at(a), and Q_a.
+  const Mat& Fa = F[a];
   const Mat3 F3 = materials::embed_plane_strain<dim>(Fa);
   materials::StressResponse r;
   if constexpr (Law::has_history)  // in place on commit (the law allows aliasing): no copy, no swap
@@ -292,6 +298,9 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) y[a].template head<dim>() = V[a] * (x[a] - X[a]);
     // (implicit barrier: row a reads y_b of every neighbour)
+#pragma omp for schedule(static) nowait
+    for (std::size_t a = 0; a < n; ++a) deformation_at(a);
+    // (no barrier: the same static schedule of the same n gives this thread the same a next)
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) stress_at<with_energy>(a, commit, energy, dissipation, bad, wave);
   }
@@ -409,6 +418,9 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
       y[a].template head<dim>() = V[a] * (x[a] - X[a]);
     }
     // (implicit barrier: row a reads y_b of every neighbour)
+#pragma omp for schedule(static) nowait
+    for (std::size_t a = 0; a < n; ++a) deformation_at(a);
+    // (no barrier: the same static schedule of the same n gives this thread the same a next)
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) stress_at<false>(a, true, energy, dissipation, bad, wave);
     // (implicit barrier: row a reads Q_b of every neighbour)

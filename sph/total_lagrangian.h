@@ -130,10 +130,15 @@ class TotalLagrangianSolid {
   template <bool with_energy>
   double deformation_and_stress_pass(bool commit);
   /// The per-particle bodies of the passes, shared by the separate passes and fused_step():
-  /// y_a = V_a (x_a - X_a) (the Eq. 16 gather input); F_a, P_a, Q_a of particle a, adding V_a W
+  /// y_a = V_a (x_a - X_a) (the Eq. 16 gather input); P_a, Q_a of particle a at F_a, adding V_a W
   /// (with_energy) and V_a D to the sums and a to `bad` when the law fails; the internal-force
   /// acceleration -T_a / m_a (Eq. 17). `commit`: the law updates the history in place
   /// (history_[a]), else it writes the scratch history_new_[a] and history_ stays.
+  /// F_a (Eq. 16) of particle a from the gather of row a; stress_at(a) then evaluates the law at
+  /// F[a]. Two loops (F of a thread's particles, then their laws) instead of one: the laws'
+  /// long dependency chains (cube root, divisions) overlap each other out of order instead of
+  /// waiting between two row gathers (docs/method.md, "Where the time goes").
+  void deformation_at(std::size_t a);
   template <bool with_energy>
   void stress_at(std::size_t a, bool commit, double& energy, double& dissipation, std::int64_t& bad, double& wave);
   Point internal_acceleration_at(std::size_t a) const;
