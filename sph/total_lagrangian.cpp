@@ -34,10 +34,11 @@ namespace {
 /// scalars (X_b's components read as scalars, broadcast by the load),
 ///   Eq. (16): Out.col(j) += (f_k y_b) d_kj         one multiply + dim FMAs per entry,
 ///   Eq. (17): Out += f_k sum_j Q_b.col(j) d_kj     one multiply + dim FMAs per entry,
-/// instead of forming w_k as a vector and broadcasting its lanes (dim shuffles per entry; 40 % of
-/// the cycles of both passes, issue 13 note). The products are the same numbers regrouped:
-/// f (y d) for (f d) y rounds differently at the last bit, no more (docs/method.md, "Where the
-/// time goes"); d_k = -d_{b a} stays exact, so the pair terms of Eq. (17) still cancel to rounding.
+/// instead of forming w_k as a vector and broadcasting its lanes (dim shuffles, 4 of the 11 FP
+/// instructions of an entry in 3-D). The products are the same numbers regrouped: f (y d) for
+/// (f d) y rounds differently at the last bit, no more (docs/method.md, "Pair loops without lane
+/// shuffles": within the gold spread); d_k = -d_{b a} stays exact, so the pair terms of Eq. (17)
+/// still cancel to rounding.
 /// Partial sums, set by the dependency chains (FMA latency 4 cycles, 2 FMA pipes, 16 ymm):
 /// Eq. (16) adds one FMA to each of dim column registers per entry, two partial sums (entries
 /// k mod 2) keep 2 dim chains in flight (four spilled one of 12 accumulators to the stack);
