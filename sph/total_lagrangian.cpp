@@ -510,14 +510,20 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
 #pragma omp master
     halo.start(y);
 #pragma omp for schedule(static) nowait
-    for (std::int64_t i = 0; i < n_interior; ++i)
-      stress_at<false>(static_cast<std::size_t>(interior[i]), true, energy, dissipation, bad, wave);
+    for (std::int64_t i = 0; i < n_interior; ++i) {
+      const std::size_t a = static_cast<std::size_t>(interior[i]);
+      deformation_at(a);
+      stress_at<false>(a, true, energy, dissipation, bad, wave);
+    }
 #pragma omp master
     halo.finish();
 #pragma omp barrier
 #pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n_boundary; ++i)
-      stress_at<false>(static_cast<std::size_t>(boundary[i]), true, energy, dissipation, bad, wave);
+    for (std::int64_t i = 0; i < n_boundary; ++i) {
+      const std::size_t a = static_cast<std::size_t>(boundary[i]);
+      deformation_at(a);
+      stress_at<false>(a, true, energy, dissipation, bad, wave);
+    }
     // (implicit barrier: every owned Q_a is written before it is sent)
 #pragma omp master
     halo.start(Qd);
@@ -559,8 +565,11 @@ void TotalLagrangianSolid<dim, Law>::start_distributed()
   double energy = 0.0, dissipation = 0.0, wave = 0.0;
   std::int64_t bad = -1;
 #pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave)
-  for (std::int64_t i = 0; i < n_owned; ++i)
-    stress_at<true>(static_cast<std::size_t>(owned[i]), false, energy, dissipation, bad, wave);
+  for (std::int64_t i = 0; i < n_owned; ++i) {
+    const std::size_t a = static_cast<std::size_t>(owned[i]);
+    deformation_at(a);
+    stress_at<true>(a, false, energy, dissipation, bad, wave);
+  }
   double m[2] = {wave, static_cast<double>(bad)};
   parallel::max_in_place(m, 2);
   lagrangian_modulus_max_ = m[0];
