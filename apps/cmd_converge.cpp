@@ -1,7 +1,10 @@
 // sphfem converge CASE.toml --levels N [--solver sph|fem|both] [--out DIR] [--set key=value]...
-//                 [--times t,...] [--force] [--threads N]
+//                 [--times t,...] [--force] [--threads N] [--jobs N] [--ranks R [--mpiexec CMD]]
 // Runs the case at N resolutions (spacing halved each level) through `sphfem run`, then writes
 // the error table, observed orders, Richardson values and run times (docs/outputs.md).
+// --jobs N runs up to N levels / solvers at once (a level's two solvers one after the other: they
+// share its directory); --ranks R runs each under `mpirun -np R` (issue 14 item 6), so a study
+// fills a workstation or a cluster node: e.g. --jobs 2 --ranks 4 --threads 2 on 16 cores.
 #include <memory>
 
 #include <fmt/format.h>
@@ -43,10 +46,18 @@ void add_converge_command(CLI::App& app)
   cmd->add_option("--tolerances", o->tolerances, "tolerances file (default: next to the case file)");
   cmd->add_option("--threads", o->threads, "OpenMP threads per run")->check(positive_integer);
   cmd->add_flag("--force", o->force, "rerun levels already done");
+  cmd->add_option("--jobs", o->jobs, "runs at once (levels and solvers; default 1)")->check(positive_integer);
+  cmd->add_option("--ranks", o->ranks, "run each level under `<mpiexec> -np R` (a build with MPI)")
+      ->check(positive_integer);
+  cmd->add_option("--mpiexec", o->mpiexec, "MPI launcher and its options for --ranks, split on spaces")
+      ->capture_default_str();
   cmd->add_flag("--quiet", o->quiet, "no progress lines");
   cmd->callback([o, solver] {
     o->solvers = *solver == "both" ? std::vector<std::string>{"sph", "fem"} : std::vector<std::string>{*solver};
     o->binary = self_executable();
+#ifndef SPHFEM_HAVE_MPI
+    if (o->ranks > 0) throw CaseError("converge --ranks: this build has no MPI (-DSPHFEM_WITH_MPI=ON with OpenMPI)");
+#endif
     // The FE levels run in `sphfem run --solver fem` children: no plugin, no study (exit 2 now).
     if (*solver != "sph") require_fem_plugin();
     nlohmann::json j;

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include <cerrno>
 #include <cstring>
 
 #include <fcntl.h>
@@ -110,9 +111,30 @@ struct RunRecord {
   bool reused = false;
 };
 
-double spawn_run(const ConvergeOptions& o, const std::string& solver, double h, const std::string& dir)
+/// A `sphfem run` child of the study: started by start_run, reaped by wait_any_run.
+struct Child {
+  pid_t pid = 0;
+  std::string solver, log;
+  double spacing = 0.0;
+  std::chrono::steady_clock::time_point start;
+};
+
+/// The argument vector of one level's run: `sphfem run ...`, or under --ranks R
+/// `<mpiexec words> -np R sphfem run ...` (issue 14 item 6).
+std::vector<std::string> run_command(const ConvergeOptions& o, const std::string& solver, double h,
+                                     const std::string& dir)
 {
-  std::vector<std::string> args = {o.binary, "run", o.case_file, "--solver", solver, "--out", dir, "--quiet"};
+  std::vector<std::string> args;
+  if (o.ranks > 0) {
+    std::istringstream words(o.mpiexec);
+    for (std::string w; words >> w;) args.push_back(w);
+    if (args.empty()) throw CompareError("converge: --mpiexec is empty");
+    args.push_back("-np");
+    args.push_back(std::to_string(o.ranks));
+  }
+  for (const std::string& a : {o.binary, std::string("run"), o.case_file, std::string("--solver"), solver,
+                               std::string("--out"), dir, std::string("--quiet")})
+    args.push_back(a);
   for (const auto& s : o.sets) {
     args.push_back("--set");
     args.push_back(s);
@@ -123,27 +145,55 @@ double spawn_run(const ConvergeOptions& o, const std::string& solver, double h, 
     args.push_back("--threads");
     args.push_back(std::to_string(o.threads));
   }
+  return args;
+}
+
+Child start_run(const ConvergeOptions& o, const std::string& solver, double h, const std::string& dir)
+{
+  std::vector<std::string> args = run_command(o, solver, h, dir);
   io::make_directories(dir);
-  const std::string log = fmt::format("{}/{}.log", dir, solver);
+  Child c;
+  c.solver = solver;
+  c.spacing = h;
+  c.log = fmt::format("{}/{}.log", dir, solver);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 1, c.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&fa, 1, 2);
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-  const auto t0 = std::chrono::steady_clock::now();
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, o.binary.c_str(), &fa, nullptr, argv.data(), environ);
+  c.start = std::chrono::steady_clock::now();
+  const int rc = posix_spawnp(&c.pid, argv[0], &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error(fmt::format("cannot start '{}': {}", o.binary, std::strerror(rc)));
-  int status = 0;
-  waitpid(pid, &status, 0);
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    throw std::runtime_error(fmt::format("converge: {} run at spacing {:.6g} m failed (exit {}); see {}", solver, h,
-                                         WIFEXITED(status) ? WEXITSTATUS(status) : -1, log));
-  return s;
+  if (rc != 0) throw std::runtime_error(fmt::format("cannot start '{}': {}", args[0], std::strerror(rc)));
+  return c;
+}
+
+/// Waits for one of `running` to end; removes it and returns it with its wall time and whether it
+/// succeeded (exit 0), the failure message otherwise.
+struct Finished {
+  Child child;
+  double seconds = 0.0;
+  std::string error;
+};
+Finished wait_any_run(std::vector<Child>& running)
+{
+  for (;;) {
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, 0);
+    if (pid < 0) throw std::runtime_error(fmt::format("converge: waitpid: {}", std::strerror(errno)));
+    const auto it = std::find_if(running.begin(), running.end(), [pid](const Child& c) { return c.pid == pid; });
+    if (it == running.end()) continue;  // not one of the study's runs
+    Finished f;
+    f.child = *it;
+    running.erase(it);
+    f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - f.child.start).count();
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+      f.error = fmt::format("converge: {} run at spacing {:.6g} m failed (exit {}); see {}", f.child.solver,
+                            f.child.spacing, WIFEXITED(status) ? WEXITSTATUS(status) : -1, f.child.log);
+    return f;
+  }
 }
 
 /// The case.resolved.toml body (after its header line) a run at spacing h would write: a level is
@@ -327,6 +377,10 @@ Runs run_levels(const Study& st)
 {
   const ConvergeOptions& o = st.o;
   Runs runs;
+  // Pass 1: which runs are reused (in level order, as before); pass 2 runs the others, up to
+  // --jobs at a time (issue 14 item 6). Two runs of one level share its directory and its
+  // summary.json (a read-modify-write per run), so a level runs one solver at a time.
+  std::vector<std::pair<std::string, int>> pending;
   for (int k = 0; k < o.levels; ++k) {
     const double h = st.spacing(k);
     const std::string dir = fmt::format("{}/level_{}", st.out, k);
@@ -346,18 +400,53 @@ Runs run_levels(const Study& st)
           fmt::print("converge: level {} (h = {:.4g} m) {}: reusing {} (commit {})\n", k, h, s, dir,
                      io::build_info().commit);
       } else {
-        if (!o.quiet) fmt::print("converge: level {} (h = {:.4g} m) {}: running ...\n", k, h, s);
-        std::fflush(stdout);
-        std::error_code ec;
-        fs::remove_all(fmt::format("{}/{}", dir, s), ec);
-        r.process_s = spawn_run(o, s, h, dir);
+        pending.emplace_back(s, k);
       }
-      r.summary = io::read_json_or_empty(dir + "/summary.json")[s];
-      if (!o.quiet)
-        fmt::print("converge: level {} {}: {} nodes, {:.2f} s\n", k, s, r.summary.value("n_nodes", 0),
-                   r.summary.value("wall_s", 0.0));
       runs[{s, k}] = r;
     }
+  }
+  const int jobs = std::max(1, o.jobs);
+  std::vector<Child> running;
+  std::set<int> busy_levels;
+  std::map<pid_t, std::pair<std::string, int>> key_of;
+  std::string failure;
+  auto finish_one = [&] {
+    const Finished f = wait_any_run(running);
+    const auto key = key_of.at(f.child.pid);
+    busy_levels.erase(key.second);
+    RunRecord& r = runs[key];
+    r.process_s = f.seconds;
+    if (!f.error.empty() && failure.empty()) failure = f.error;
+    if (!o.quiet && f.error.empty())
+      fmt::print("converge: level {} {}: finished in {:.2f} s\n", r.level, r.solver, f.seconds);
+    std::fflush(stdout);
+  };
+  while ((!pending.empty() && failure.empty()) || !running.empty()) {
+    // Start the first pending run whose level is free, while a job slot is.
+    auto next = std::find_if(pending.begin(), pending.end(), [&](const auto& p) { return !busy_levels.count(p.second); });
+    if (failure.empty() && static_cast<int>(running.size()) < jobs && next != pending.end()) {
+      RunRecord& r = runs[*next];
+      if (!o.quiet)
+        fmt::print("converge: level {} (h = {:.4g} m) {}: running{} ...\n", r.level, r.spacing, r.solver,
+                   o.ranks > 0 ? fmt::format(" on {} ranks", o.ranks) : std::string());
+      std::fflush(stdout);
+      std::error_code ec;
+      fs::remove_all(fmt::format("{}/{}", r.dir, r.solver), ec);
+      Child c = start_run(o, r.solver, r.spacing, r.dir);
+      key_of[c.pid] = *next;
+      busy_levels.insert(r.level);
+      running.push_back(std::move(c));
+      pending.erase(next);
+      continue;
+    }
+    finish_one();
+  }
+  if (!failure.empty()) throw std::runtime_error(failure);
+  for (auto& [key, r] : runs) {
+    r.summary = io::read_json_or_empty(r.dir + "/summary.json")[r.solver];
+    if (!o.quiet)
+      fmt::print("converge: level {} {}: {} nodes, {:.2f} s\n", r.level, r.solver, r.summary.value("n_nodes", 0),
+                 r.summary.value("wall_s", 0.0));
   }
   return runs;
 }

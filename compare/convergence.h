@@ -58,6 +58,9 @@ struct ConvergeOptions {
   bool force = false;                       ///< rerun levels already done
   int threads = 0;
   std::string binary;                       ///< the sphfem executable to spawn
+  int jobs = 1;                             ///< runs at once (--jobs; two solvers of a level never together)
+  int ranks = 0;                            ///< > 0: each run under `<mpiexec> -np ranks` (--ranks)
+  std::string mpiexec = "mpirun";           ///< the MPI launcher and its options (--mpiexec, split on spaces)
   bool quiet = false;
 };
 
