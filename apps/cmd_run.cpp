@@ -176,6 +176,12 @@ void run(RunArgs& a)
   } else {
     entry = run_fem_plugin(scene, opt);  // deal.II is loaded here, and only here (apps/fem_plugin.h)
   }
+  if (entry.value("status", "") == "interrupted" && parallel::size() > 1) {  // every rank stopped at one step
+    if (parallel::rank() == 0)
+      fmt::print(stderr, "sphfem: {} on {}; no checkpoint under MPI (the outputs so far are whole)\n",
+                 entry.value("error", "interrupted"), parallel::describe());
+    throw ExitWith{128 + static_cast<int>(g_interrupt != 0 ? g_interrupt : SIGTERM)};
+  }
   if (entry.value("status", "") == "interrupted") {
     fmt::print(stderr, "sphfem: {}; checkpoint {}; continue with: sphfem run --restart {}{}\n",
                entry.value("error", "interrupted"), io::checkpoint_path(opt.out_dir, a.solver), opt.out_dir,
