@@ -1,10 +1,11 @@
 # One FE identity check under mpirun (issue 14 item 4), run by ctest (fem_mpi_tests.cmake):
 #   cmake -DEXE=sphfem -DMPIEXEC=mpirun -DPYTHON=python3 -DCOMPARE=fem_compare_ranks.py -DCASE=case.toml
-#         "-DSETS=key=value;..." -DRANKS=2 -DWORKDIR=dir -P fem_mpi_run.cmake
+#         "-DSETS=key=value@key=value..." -DRANKS=2 -DWORKDIR=dir -P fem_mpi_run.cmake
 # runs the case with --solver fem on RANKS ranks into WORKDIR/ranksN; RANKS=1 is the reference (the
 # fixture of the others), RANKS > 1 is compared with it by fem_compare_ranks.py (bitwise; energies
 # within their derived bound).
 set(_sets)
+string(REPLACE "@" ";" SETS "${SETS}")  # "@": a ctest argument cannot carry a list separator
 foreach(_s IN LISTS SETS)
   list(APPEND _sets --set ${_s})
 endforeach()
