@@ -529,8 +529,12 @@ QuadratureFields ExplicitSolid<dim, Law>::quadrature_fields() const
   out.cauchy_stress.resize(nc * nq);
   if constexpr (Law::has_history) out.equivalent_plastic_strain.resize(nc * nq);
   const bool md = volumetric_ == Volumetric::mean_dilatation;
-#pragma omp parallel for schedule(static) if (nc > detail::kParallelMin)
-  for (std::size_t c = 0; c < nc; ++c) {
+  // On MPI ranks: the owned and ghost cells, those around the owned nodes (the others stay zero).
+  const std::int32_t* cells = dist_ ? dist_->cells.data() : nullptr;
+  const std::size_t n_loop = dist_ ? dist_->cells.size() : nc;
+#pragma omp parallel for schedule(static) if (n_loop > detail::kParallelMin)
+  for (std::size_t j = 0; j < n_loop; ++j) {
+    const std::size_t c = cells ? static_cast<std::size_t>(cells[j]) : j;
     detail::CellFields<dim, nq> s;
     // Re-evaluation from the committed history reproduces the committed stress (as the SPH side).
     History tmp[nq];
