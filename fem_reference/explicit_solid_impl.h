@@ -529,7 +529,8 @@ QuadratureFields ExplicitSolid<dim, Law>::quadrature_fields() const
   out.cauchy_stress.resize(nc * nq);
   if constexpr (Law::has_history) out.equivalent_plastic_strain.resize(nc * nq);
   const bool md = volumetric_ == Volumetric::mean_dilatation;
-  // On MPI ranks: the owned and ghost cells, those around the owned nodes (the others stay zero).
+  // On MPI ranks: the owned and ghost cells, those around the owned nodes (the others are left
+  // unset: only the owned nodes' projections are gathered for output).
   const std::int32_t* cells = dist_ ? dist_->cells.data() : nullptr;
   const std::size_t n_loop = dist_ ? dist_->cells.size() : nc;
 #pragma omp parallel for schedule(static) if (n_loop > detail::kParallelMin)
