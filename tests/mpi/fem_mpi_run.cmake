@@ -1,10 +1,11 @@
 # One FE identity check under mpirun (issue 14 item 4), run by ctest (fem_mpi_tests.cmake):
 #   cmake -DEXE=sphfem -DMPIEXEC=mpirun -DPYTHON=python3 -DCOMPARE=fem_compare_ranks.py -DCASE=case.toml
-#         "-DSETS=key=value;..." -DRANKS=2 -DWORKDIR=dir -P fem_mpi_run.cmake
+#         "-DSETS=key=value@key=value..." -DRANKS=2 -DWORKDIR=dir -P fem_mpi_run.cmake
 # runs the case with --solver fem on RANKS ranks into WORKDIR/ranksN; RANKS=1 is the reference (the
 # fixture of the others), RANKS > 1 is compared with it by fem_compare_ranks.py (bitwise; energies
 # within their derived bound).
 set(_sets)
+string(REPLACE "@" ";" SETS "${SETS}")  # "@": a ctest argument cannot carry a list separator
 foreach(_s IN LISTS SETS)
   list(APPEND _sets --set ${_s})
 endforeach()
@@ -24,6 +25,15 @@ function(_run n dir)
   endif()
 endfunction()
 file(MAKE_DIRECTORY ${WORKDIR})
+if(REFUSE_CHECKPOINTS)  # -DREFUSE_CHECKPOINTS=ON: checkpoints on RANKS > 1 ranks: exit 2 and why
+  execute_process(COMMAND ${_mpi} -np ${RANKS} ${EXE} run ${CASE} --solver fem --quiet --out ${WORKDIR}/refused
+                          ${_sets} --checkpoint-interval 1e-3
+                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 2 OR NOT "${out}${err}" MATCHES "writes checkpoints on one MPI rank only; this run has ${RANKS}")
+    message(FATAL_ERROR "expected exit 2 and the checkpoint refusal, got ${rc}:\n${out}\n${err}")
+  endif()
+  return()
+endif()
 _run(${RANKS} ${WORKDIR}/ranks${RANKS})
 if(RANKS EQUAL 1)
   return()
