@@ -35,13 +35,19 @@ struct ScoreArgs {
   unsigned seed = 1;
 };
 
-/// --synthetic RUN: our SPH run resampled on a jittered cell-centred cloud, written as a result set
-/// with its source.toml (the tests' and the report's external data; compare/score.h resample_run).
+/// --synthetic RUN: our SPH run resampled on a jittered cell-centred cloud (a fluid run: its fluid
+/// particles with a fixed jitter each), written as a result set with its source.toml (the tests' and
+/// the report's external data; compare/score.h resample_run, jitter_particles).
 void make_synthetic(const ScoreArgs& a)
 {
   if (a.out.empty()) throw CaseError("sphfem score --synthetic RUN: --out DIR is required");
   const compare::RunCase rc = compare::read_run_case(a.synthetic);
-  auto s = compare::resample_run(a.synthetic + "/sph/frames/sph.pvd", rc.spacing, a.jitter, a.seed);
+  const std::string pvd = a.synthetic + "/sph/frames/sph.pvd";
+  // A fluid run has no mesh to resample: its particles, each with a fixed jitter (score.h).
+  const bool fluid =
+      compare::parse_toml_file(rc.file, "the run's resolved case")["case"]["physics"].value_or(std::string()) == "fluid";
+  auto s = fluid ? compare::jitter_particles(pvd, rc.spacing, a.jitter, a.seed)
+                 : compare::resample_run(pvd, rc.spacing, a.jitter, a.seed);
   if (a.frame_interval > 0) {  // keep the frames at multiples of the interval (smaller files)
     std::vector<compare::Frame> keep;
     for (auto& f : s.frames) {
@@ -54,9 +60,12 @@ void make_synthetic(const ScoreArgs& a)
   io::write_text_atomic(a.out + "/source.toml",
                         fmt::format("# Synthetic external result set made by sphfem score --synthetic (issue 16).\n"
                                     "[source]\ncode = \"{}\"\nversion = \"{}\"\n"
-                                    "settings = \"sphfem SPH run {} resampled on a cell-centred lattice of spacing "
-                                    "{} m, jitter {} h, seed {}\"\nresults = [\"{}\"]\ncase = \"{}\"\n",
-                                    a.label, io::build_info().commit, a.synthetic, rc.spacing, a.jitter, a.seed,
+                                    "settings = \"sphfem SPH run {} {} {} m, jitter {} h, seed {}\"\nresults = "
+                                    "[\"{}\"]\ncase = \"{}\"\n",
+                                    a.label, io::build_info().commit, a.synthetic,
+                                    fluid ? "fluid particles, each offset once by a random jitter of spacing"
+                                          : "resampled on a cell-centred lattice of spacing",
+                                    rc.spacing, a.jitter, a.seed,
                                     fs::path(path).filename().string(), rc.name));
   fmt::print("score: wrote {} ({} particles, {} frames) and {}/source.toml\n", path, s.frames.front().size(),
              s.frames.size(), a.out);

@@ -69,20 +69,23 @@ std::vector<double> default_times(double t_end) { return {t_end / 3.0, 2.0 * t_e
 
 std::string time_key(double t) { return fmt::format("{:.6g}", t); }
 
+std::string resolved_from(const std::string& run_dir)
+{
+  std::ifstream is(run_dir + "/case.resolved.toml");
+  std::string first;
+  const std::string tag = "# Resolved from ";
+  if (!(is && std::getline(is, first)) || first.rfind(tag, 0) != 0) return "";
+  std::string file = first.substr(tag.size());
+  const auto colon = file.rfind(':');
+  if (colon != std::string::npos) file = file.substr(0, colon);
+  return file;
+}
+
 std::string find_tolerances(const std::string& run_dir)
 {
-  const std::string resolved = run_dir + "/case.resolved.toml";
-  std::ifstream is(resolved);
-  std::string first;
-  if (is && std::getline(is, first)) {
-    const std::string tag = "# Resolved from ";
-    if (first.rfind(tag, 0) == 0) {
-      std::string file = first.substr(tag.size());
-      const auto colon = file.rfind(':');
-      if (colon != std::string::npos) file = file.substr(0, colon);
-      const fs::path cand = fs::path(file).parent_path() / "tolerances.toml";
-      if (fs::exists(cand)) return cand.string();
-    }
+  if (const std::string file = resolved_from(run_dir); !file.empty()) {
+    const fs::path cand = fs::path(file).parent_path() / "tolerances.toml";
+    if (fs::exists(cand)) return cand.string();
   }
 #ifdef SPHFEM_SOURCE_DIR
   try {

@@ -34,6 +34,10 @@ struct CompareOptions {
 /// outputs, node sets that do not match).
 nlohmann::json compare_runs(const CompareOptions& options);
 
+/// The case file a run was made from: FILE of the first line "# Resolved from FILE: ..." of
+/// DIR/case.resolved.toml (io/solid_recorder.cpp writes it); "" when there is none.
+std::string resolved_from(const std::string& run_dir);
+
 /// The case's tolerances.toml: next to the case file named in DIR/case.resolved.toml, else
 /// cases/<case name>/tolerances.toml of the source tree; "" when there is none.
 std::string find_tolerances(const std::string& run_dir);

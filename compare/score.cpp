@@ -74,13 +74,6 @@ Frame read_vtk_points(const std::string& path, double time, const std::string& i
     time = tv->GetComponent(0, 0);
   }
   f.time = time;
-  const vtkIdType n = ps->GetNumberOfPoints();
-  f.points.resize(n);
-  for (vtkIdType i = 0; i < n; ++i) {
-    double p[3];
-    ps->GetPoint(i, p);
-    f.points[i] = {p[0], p[1], p[2]};
-  }
   vtkPointData* data = ps->GetPointData();
   std::string idname;
   if (!id_array.empty()) {
@@ -99,19 +92,7 @@ Frame read_vtk_points(const std::string& path, double time, const std::string& i
     throw ScoreInputError(fmt::format("{}: no particle id array (expected {}; the file has: {})", path,
                                       id_array.empty() ? "node_id, id, particle_id or ids" : id_array, have));
   }
-  vtkDataArray* ids = data->GetArray(idname.c_str());
-  f.node_id.resize(n);
-  for (vtkIdType i = 0; i < n; ++i) f.node_id[i] = static_cast<std::int64_t>(std::llround(ids->GetComponent(i, 0)));
-  for (int a = 0; a < data->GetNumberOfArrays(); ++a) {
-    vtkDataArray* arr = data->GetArray(a);
-    if (!arr || !arr->GetName() || idname == arr->GetName()) continue;
-    PointArray pa;
-    pa.components = arr->GetNumberOfComponents();
-    pa.values.resize(static_cast<std::size_t>(n) * pa.components);
-    for (vtkIdType i = 0; i < n; ++i)
-      for (int c = 0; c < pa.components; ++c) pa.values[i * pa.components + c] = arr->GetComponent(i, c);
-    f.arrays.emplace(arr->GetName(), std::move(pa));
-  }
+  read_point_set(ps, idname, f);
   return f;
 }
 
@@ -188,21 +169,6 @@ std::string list_times(const ParticleSeries& s)
   for (std::size_t k = 0; k < s.frames.size() && k < 12; ++k) out += fmt::format("{}{:.6g}", k ? ", " : "", s.frames[k].time);
   if (s.frames.size() > 12) out += fmt::format(", ... ({} frames, last {:.6g})", s.frames.size(), s.frames.back().time);
   return out;
-}
-
-/// The directory of the case file a run was made from ("# Resolved from FILE:" of case.resolved.toml).
-std::string case_source_dir(const std::string& run_dir)
-{
-  std::ifstream is(run_dir + "/case.resolved.toml");
-  std::string first;
-  const std::string tag = "# Resolved from ";
-  if (is && std::getline(is, first) && first.rfind(tag, 0) == 0) {
-    std::string file = first.substr(tag.size());
-    const auto colon = file.rfind(':');
-    if (colon != std::string::npos) file = file.substr(0, colon);
-    return fs::path(file).parent_path().string();
-  }
-  return "";
 }
 
 double extent(const std::vector<Eigen::Vector3d>& X, int d)
@@ -340,6 +306,20 @@ nlohmann::json score_dam_break(const ParticleSeries& s, const ScoreOptions& o, c
   };
   const auto origin = vec("fluid", "block_origin"), size = vec("fluid", "block_size"), g = vec("body", "gravity");
   const double a = size[0], x0 = origin[0], gn = std::hypot(g[0], g[1], g[2]);
+  // Times: frames up to the case's end time, none further apart than the case's own frame
+  // interval (output.vtu_interval): the front is interpolated linearly between frames, and a gap
+  // wider than our own frames' would be scored with a larger interpolation error than ours.
+  const double T_end = t["time"]["end"].value_or(0.0), dt_frames = t["output"]["vtu_interval"].value_or(0.0);
+  const double ttol = 1e-4 * T_end;
+  if (s.frames.back().time < T_end - ttol)
+    throw ScoreInputError(fmt::format("{}: the last frame is at t = {:.6g} s: expected frames up to the case's end "
+                                      "time {:.6g} s (frames at: {})",
+                                      s.source, s.frames.back().time, T_end, list_times(s)));
+  for (std::size_t k = 1; k < s.frames.size(); ++k)
+    if (dt_frames > 0 && s.frames[k].time - s.frames[k - 1].time > dt_frames + ttol)
+      throw ScoreInputError(fmt::format("{}: no frame between t = {:.6g} s and {:.6g} s: expected frames at least "
+                                        "every {:.6g} s (the case's output.vtu_interval; frames at: {})",
+                                        s.source, s.frames[k - 1].time, s.frames[k].time, dt_frames, list_times(s)));
   // Fluid particles only: a `kind` point array (0 fluid, else wall: sphfem's own output) excludes
   // wall particles; without it every particle is fluid. Frames are in id order, so one index list.
   std::vector<std::size_t> fluid;
@@ -364,7 +344,7 @@ nlohmann::json score_dam_break(const ParticleSeries& s, const ScoreOptions& o, c
     Z.push_back((xm + delta - x0) / a);
     csv += fmt::format("{},{},{},{}\n", fmt_num(f.time), fmt_num(T.back()), fmt_num(Zraw.back()), fmt_num(Z.back()));
   }
-  const std::string data = case_source_dir(o.reference_dir) + "/martin_moyce_1952.csv";
+  const std::string data = fs::path(resolved_from(o.reference_dir)).parent_path().string() + "/martin_moyce_1952.csv";
   const auto exp = martin_moyce(data);
   const auto [rms, n] = surge_rms(T, Z, exp);
   const auto [rms_raw, n_raw] = surge_rms(T, Zraw, exp);
@@ -716,6 +696,7 @@ void write_score(const nlohmann::json& score, const std::string& dir)
 #include <vtkCellArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkIdTypeArray.h>
+#include <vtkSmartPointer.h>
 #include <vtkXMLPolyDataWriter.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
@@ -763,6 +744,39 @@ ParticleSeries resample_run(const std::string& pvd, double h, double jitter, uns
   return s;
 }
 
+ParticleSeries jitter_particles(const std::string& pvd, double h, double jitter, unsigned seed)
+{
+  ParticleSeries run = read_particle_series({pvd});
+  const Frame& r0 = run.frames.front();
+  std::vector<std::size_t> fluid;  // sphfem's `kind` array: 0 fluid, else wall
+  for (std::size_t i = 0; i < r0.size(); ++i)
+    if (!r0.has("kind") || r0.array("kind").values[i] == 0.0) fluid.push_back(i);
+  const int dim = extent(r0.points, 2) > 0.0 ? 3 : 2;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-jitter * h, jitter * h);
+  std::vector<Eigen::Vector3d> offset(fluid.size(), Eigen::Vector3d::Zero());
+  for (auto& e : offset)
+    for (int d = 0; d < dim; ++d) e[d] = u(rng);
+  ParticleSeries s;
+  s.source = pvd + " (jittered)";
+  for (const Frame& f : run.frames) {
+    Frame g;
+    g.file = s.source;
+    g.time = f.time;
+    for (std::size_t k = 0; k < fluid.size(); ++k) {
+      g.points.push_back(f.points[fluid[k]] + offset[k]);
+      g.node_id.push_back(f.node_id[fluid[k]]);
+    }
+    for (const auto& [name, arr] : f.arrays)
+      if (arr.components == 1 && name != "kind") {
+        PointArray& a = g.arrays[name];
+        for (auto i : fluid) a.values.push_back(arr.values[i]);
+      }
+    s.frames.push_back(std::move(g));
+  }
+  return s;
+}
+
 std::string write_particle_series(const ParticleSeries& s, const std::string& dir, const std::string& format)
 {
   io::make_directories(dir);
@@ -796,6 +810,10 @@ std::string write_particle_series(const ParticleSeries& s, const std::string& di
     vtkNew<vtkIdTypeArray> ids;
     ids->SetName("id");
     for (auto v : f.node_id) ids->InsertNextValue(v);
+    // The frame's time in the file itself too, so the files can be given without the .pvd.
+    vtkNew<vtkDoubleArray> time_value;
+    time_value->SetName("TimeValue");
+    time_value->InsertNextValue(f.time);
     std::vector<vtkSmartPointer<vtkDoubleArray>> arrays;
     for (const auto& [name, arr] : f.arrays) {
       auto a = vtkSmartPointer<vtkDoubleArray>::New();
@@ -806,27 +824,26 @@ std::string write_particle_series(const ParticleSeries& s, const std::string& di
     }
     const std::string name = fmt::format("particles_{:04d}.{}", k, format);
     const std::string path = dir + "/" + name;
+    vtkSmartPointer<vtkPointSet> ds;
+    vtkSmartPointer<vtkXMLWriter> w;
     if (format == "vtp") {
-      vtkNew<vtkPolyData> pd;
-      pd->SetPoints(pts);
+      auto pd = vtkSmartPointer<vtkPolyData>::New();
       pd->SetVerts(verts);
-      pd->GetPointData()->AddArray(ids);
-      for (auto& a : arrays) pd->GetPointData()->AddArray(a);
-      vtkNew<vtkXMLPolyDataWriter> w;
-      w->SetFileName(path.c_str());
-      w->SetInputData(pd);
-      w->Write();
+      ds = pd;
+      w = vtkSmartPointer<vtkXMLPolyDataWriter>::New();
     } else {
-      vtkNew<vtkUnstructuredGrid> ug;
-      ug->SetPoints(pts);
+      auto ug = vtkSmartPointer<vtkUnstructuredGrid>::New();
       ug->SetCells(VTK_VERTEX, verts);
-      ug->GetPointData()->AddArray(ids);
-      for (auto& a : arrays) ug->GetPointData()->AddArray(a);
-      vtkNew<vtkXMLUnstructuredGridWriter> w;
-      w->SetFileName(path.c_str());
-      w->SetInputData(ug);
-      w->Write();
+      ds = ug;
+      w = vtkSmartPointer<vtkXMLUnstructuredGridWriter>::New();
     }
+    ds->SetPoints(pts);
+    ds->GetPointData()->AddArray(ids);
+    ds->GetFieldData()->AddArray(time_value);
+    for (auto& a : arrays) ds->GetPointData()->AddArray(a);
+    w->SetFileName(path.c_str());
+    w->SetInputData(ds);
+    w->Write();
     pvd += fmt::format("<DataSet timestep=\"{:.17g}\" part=\"0\" file=\"{}\"/>\n", f.time, name);
   }
   pvd += "</Collection>\n</VTKFile>\n";

@@ -82,8 +82,14 @@ namespace sphfem::compare {
 /// positions and scalar point arrays interpolated from the run's mesh (compare/mesh_interpolator.h).
 ParticleSeries resample_run(const std::string& pvd, double h, double jitter, unsigned seed);
 
+/// The fluid analogue (a run without a mesh, e.g. the dam break): our run's fluid particles (the
+/// `kind` array 0; wall particles dropped), each carried with a fixed uniform random offset in
+/// [-jitter h, jitter h]^dim (seed fixed): the cloud X_i + e_i moved by our particles' displacements,
+/// so any extreme coordinate (the surge front) differs from ours by at most jitter h.
+ParticleSeries jitter_particles(const std::string& pvd, double h, double jitter, unsigned seed);
+
 /// Writes `s` as FORMAT in DIR: "vtu" / "vtp" (DIR/particles.pvd + one file per frame, ids in the
-/// `id` array) or "csv" (DIR/particles.csv). Returns the path to give sphfem score.
+/// `id` array, the frame's time also as the field array TimeValue) or "csv" (DIR/particles.csv). Returns the path to give sphfem score.
 std::string write_particle_series(const ParticleSeries& s, const std::string& dir, const std::string& format);
 
 }  // namespace sphfem::compare

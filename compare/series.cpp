@@ -50,28 +50,9 @@ Frame read_vtu(const std::string& path, double time)
   Frame f;
   f.file = path;
   f.time = time;
-  const vtkIdType n = grid->GetNumberOfPoints();
-  f.points.resize(static_cast<std::size_t>(n));
-  for (vtkIdType i = 0; i < n; ++i) {
-    double p[3];
-    grid->GetPoint(i, p);
-    f.points[i] = {p[0], p[1], p[2]};
-  }
-  vtkPointData* pd = grid->GetPointData();
-  vtkDataArray* ids = pd->GetArray("node_id");
-  if (!ids) throw CompareError(fmt::format("{}: no 'node_id' point array (not a sphfem output?)", path));
-  f.node_id.resize(static_cast<std::size_t>(n));
-  for (vtkIdType i = 0; i < n; ++i) f.node_id[i] = static_cast<std::int64_t>(std::llround(ids->GetComponent(i, 0)));
-  for (int a = 0; a < pd->GetNumberOfArrays(); ++a) {
-    vtkDataArray* arr = pd->GetArray(a);
-    if (!arr || !arr->GetName() || std::string(arr->GetName()) == "node_id") continue;
-    PointArray pa;
-    pa.components = arr->GetNumberOfComponents();
-    pa.values.resize(static_cast<std::size_t>(n) * pa.components);
-    for (vtkIdType i = 0; i < n; ++i)
-      for (int c = 0; c < pa.components; ++c) pa.values[i * pa.components + c] = arr->GetComponent(i, c);
-    f.arrays.emplace(arr->GetName(), std::move(pa));
-  }
+  if (!grid->GetPointData()->GetArray("node_id"))
+    throw CompareError(fmt::format("{}: no 'node_id' point array (not a sphfem output?)", path));
+  read_point_set(grid, "node_id", f);
   // Cells: hexahedra or quads only (vertex cells, as written without a mesh, are skipped).
   vtkNew<vtkIdList> pts;
   for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c) {
@@ -84,6 +65,31 @@ Frame read_vtu(const std::string& path, double time)
     for (int v = 0; v < nv; ++v) f.cells.push_back(pts->GetId(v));
   }
   return f;
+}
+
+void read_point_set(vtkPointSet* ps, const std::string& id_array, Frame& f)
+{
+  const vtkIdType n = ps->GetNumberOfPoints();
+  f.points.resize(static_cast<std::size_t>(n));
+  for (vtkIdType i = 0; i < n; ++i) {
+    double p[3];
+    ps->GetPoint(i, p);
+    f.points[i] = {p[0], p[1], p[2]};
+  }
+  vtkPointData* pd = ps->GetPointData();
+  vtkDataArray* ids = pd->GetArray(id_array.c_str());
+  f.node_id.resize(static_cast<std::size_t>(n));
+  for (vtkIdType i = 0; i < n; ++i) f.node_id[i] = static_cast<std::int64_t>(std::llround(ids->GetComponent(i, 0)));
+  for (int a = 0; a < pd->GetNumberOfArrays(); ++a) {
+    vtkDataArray* arr = pd->GetArray(a);
+    if (!arr || !arr->GetName() || id_array == arr->GetName()) continue;
+    PointArray pa;
+    pa.components = arr->GetNumberOfComponents();
+    pa.values.resize(static_cast<std::size_t>(n) * pa.components);
+    for (vtkIdType i = 0; i < n; ++i)
+      for (int c = 0; c < pa.components; ++c) pa.values[i * pa.components + c] = arr->GetComponent(i, c);
+    f.arrays.emplace(arr->GetName(), std::move(pa));
+  }
 }
 
 std::size_t Series::nearest(double t) const

@@ -10,6 +10,8 @@
 
 #include <Eigen/Dense>
 
+class vtkPointSet;
+
 namespace sphfem::compare {
 
 /// A comparison that cannot be made (missing file or array, node sets that do not match): the
@@ -46,6 +48,11 @@ struct Frame {
 
 /// Reads a .vtu file (throws CompareError naming the file when it cannot be read or lacks node_id).
 Frame read_vtu(const std::string& path, double time = 0.0);
+
+/// The points of a VTK point set (a vtkUnstructuredGrid or vtkPolyData) into f.points, its point
+/// array `id_array` (which it must have) rounded into f.node_id, and every other point array into
+/// f.arrays: what read_vtu and sphfem score's reader (compare/score.cpp) share.
+void read_point_set(vtkPointSet* ps, const std::string& id_array, Frame& f);
 
 /// A .pvd collection: frame times [s] and the paths of their files.
 struct Series {
