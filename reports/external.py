@@ -4,6 +4,9 @@ outputs/external/<code>/<case>/ with a source.toml (docs/outputs.md), scored by 
 the metrics (each external column headed "<code> (external)"), the table of where each set comes
 from, and the Fig. 6 centreline and tip-history figures with the external codes drawn dotted with
 triangles. A set without score/score.json is listed as "not scored".
+Fluid cases (the dam break, whose metric is the surge front against Martin & Moyce) are drawn in the
+Fluids section instead: reports/fluids.py overlays surge_front_sets() on its surge-front figure and
+make_report.py adds add_to_fluids()'s tables below the fluid figures.
 """
 import os
 import tomllib
@@ -132,3 +135,45 @@ def add_to_case(page, run, outputs, title, table, esc, fmt):
     page.raw(table(["metric (against FE)", "CSPH (ours)"] + [f"{c} (external)" for c, _, _, _ in sets],
                    metric_rows(run.metrics, sets, fmt)))
     _figures(page, run, sets, title)
+
+
+FLUID_CASES = ("dam_break_2d",)
+
+
+def surge_front_sets(outputs, case="dam_break_2d"):
+    """[(code, T, Z/a corrected, score dict)] of the scored external sets of a dam-break case, for
+    the surge-front figure (score/surge_front.csv of each set)."""
+    out = []
+    for code, d, _, s in external_sets(outputs, case):
+        t = load_csv(os.path.join(d, "score", "surge_front.csv")) if s else None
+        if t and "T" in t and "Z_over_a" in t:
+            out.append((code, t["T"], t["Z_over_a"], s))
+    return out
+
+
+def add_to_fluids(page, outputs, table, esc, fmt):
+    """The Fluids section's external tables: where each set comes from, and its surge-front RMS
+    against Martin & Moyce beside ours (nothing when no fluid case has external sets)."""
+    for case in FLUID_CASES:
+        sets = external_sets(outputs, case)
+        if not sets:
+            continue
+        page.p(f"<b>External codes, {esc(case)}</b> ({len(sets)} result set(s) under "
+               f"{esc(os.path.join(outputs, 'external'))}/&lt;code&gt;/{esc(case)}/, scored by <code>sphfem score</code> "
+               f"against the experiment the case ships; marked external, drawn dotted with triangles in the "
+               f"surge-front figure):")
+        page.raw(table(["code (external)", "version", "settings", "particles", "frames", "score"],
+                       [[f"{esc(c)} (external)", esc(src.get("version", "")), esc(src.get("settings", "")),
+                         fmt((s or {}).get("particles")), fmt((s or {}).get("frames")),
+                         esc(os.path.join(d, "score", "score.json")) if s else "<b>not scored</b>"]
+                        for c, d, src, s in sets]))
+        sf = [(s or {}).get("surge_front", {}) for _, _, _, s in sets]
+        ours = next((f.get("ours_rms_Z_over_a_raw") for f in sf if f.get("ours_rms_Z_over_a_raw") is not None), None)
+        rows = [["RMS of Z/a − Martin & Moyce (Z/a < 4), front corrected by the half spacing", "–"] +
+                [fmt(f.get("rms_Z_over_a")) for f in sf],
+                ["RMS of Z/a − Martin & Moyce, raw front (largest particle x)", fmt(ours)] +
+                [fmt(f.get("rms_Z_over_a_raw")) for f in sf],
+                ["experimental points", fmt(sf[0].get("points")) if sf else "–"] + [fmt(f.get("points")) for f in sf],
+                ["half-spacing offset of the front at t = 0 (m)", "0 (raw front)"] +
+                [fmt(f.get("front_offset_m")) for f in sf]]
+        page.raw(table(["surge-front metric", "CSPH (ours)"] + [f"{c} (external)" for c, _, _, _ in sets], rows))

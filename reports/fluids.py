@@ -87,6 +87,7 @@ def _surge_front_figure(outputs_dir, figures_dir):
     ax.plot(T, Z, "-", color="C0", lw=1.8, label="SPH (dx = a/%d)" % round(a / s["spacing_m"]))
     for (size, (Te, Ze)), mk in zip(sorted(exp.items()), ("o", "s")):
         ax.plot(Te, Ze, mk, mfc="none", color="k", label='Martin & Moyce 1952, a = %g in' % size)
+    ext = _external_surge_fronts(ax, outputs_dir)
     tank = an["tank_length_m"] / a
     ax.axhline(tank, color="0.6", ls=":", lw=1)
     t_max = max(4.0, min(T[-1], 8.0))
@@ -108,7 +109,23 @@ def _surge_front_figure(outputs_dir, figures_dir):
                "Martin & Moyce (1952, Fig. 3). RMS deviation %.3f over the %d experimental points before the "
                "front reaches the right wall; numerical fronts lead the experiment early on, whose release was not "
                "instantaneous." % (a, rms, npts))
+    if ext:
+        caption += " External result sets (dotted, triangles; scored by sphfem score, front corrected by the half " \
+                   "spacing): " + "; ".join("%s (external) RMS %.3f" % e for e in ext) + "."
     return ("Dam break: surge front against Martin & Moyce", path, caption)
+
+
+def _external_surge_fronts(ax, outputs_dir):
+    """Draws the scored external sets of dam_break_2d (reports/external.py); [(code, RMS)]."""
+    try:
+        import external
+    except ImportError:
+        return []
+    out = []
+    for j, (code, T, Z, s) in enumerate(external.surge_front_sets(outputs_dir)):
+        ax.plot(T, Z, color="C%d" % (j + 1), label="%s (external)" % code, **external.EXTERNAL)
+        out.append((code, s.get("surge_front", {}).get("rms_Z_over_a") or float("nan")))
+    return out
 
 
 def _panels_2d(outputs_dir, figures_dir):

@@ -2,10 +2,14 @@
 # CI step of issue 16 item 3: install a build into a fresh temporary prefix and run one shipped case
 # and the report from there, in a directory outside the source tree, with nothing of the source tree
 # on the way (the run must resolve its case from <prefix>/share/sphfem, apps/install_paths.h).
-#   scripts/install_check.sh [--package]      BUILD=dir (default build)
-#   --package  also build the Debian package from a SPHFEM_NATIVE=OFF build tree (BUILD_DEB, default
-#              build-deb; the sphfem target only), print its Depends, unpack it and run the same
-#              check from the unpacked /usr
+#   scripts/install_check.sh [--package | --package-only]      BUILD=dir (default build)
+#   --package       also build the Debian package from a SPHFEM_NATIVE=OFF build tree (BUILD_DEB,
+#                   default build-deb; the sphfem target only: the libraries and the FE plugin, no
+#                   tests, no bench), check it with dpkg-deb -I / -c (Depends: the shared libraries'
+#                   Debian packages by dpkg-shlibdeps, deal.II among them, and python3-matplotlib,
+#                   python3-numpy; every file under /usr; no -march=native), unpack it and run the
+#                   same check from the unpacked /usr
+#   --package-only  the package check alone (its own CI stage, .ci/run)
 # Exit 0 when every check holds; the failing check is named otherwise.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,7 +17,13 @@ SRC=$(pwd)
 BUILD=${BUILD:-build}
 BUILD_DEB=${BUILD_DEB:-build-deb}
 PACKAGE=0
-[ "${1:-}" = "--package" ] && PACKAGE=1
+INSTALL=1
+case "${1:-}" in
+  "") ;;
+  --package) PACKAGE=1 ;;
+  --package-only) PACKAGE=1; INSTALL=0 ;;
+  *) echo "install_check: unknown option $1 (expected --package or --package-only)" >&2; exit 2 ;;
+esac
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
 fail() { echo "install_check: FAIL: $*" >&2; exit 1; }
@@ -45,8 +55,10 @@ check() {
 }
 
 start=$(date +%s)
-cmake --install "$BUILD" --prefix "$WORK/prefix" >/dev/null
-check "$WORK/prefix" install
+if [ "$INSTALL" = 1 ]; then
+  cmake --install "$BUILD" --prefix "$WORK/prefix" >/dev/null
+  check "$WORK/prefix" install
+fi
 
 if [ "$PACKAGE" = 1 ]; then
   cmake -S "$SRC" -B "$BUILD_DEB" -DCMAKE_BUILD_TYPE=Release -DSPHFEM_NATIVE=OFF -DSPHFEM_BUILD_TESTS=OFF \
@@ -55,9 +67,21 @@ if [ "$PACKAGE" = 1 ]; then
   (cd "$BUILD_DEB" && cpack -G DEB >/dev/null)
   deb=$(ls -t "$BUILD_DEB"/sphfem_*.deb | head -1)
   echo "install_check: $deb"
-  dpkg-deb -f "$deb" Package Version Architecture Depends
-  dpkg-deb -f "$deb" Depends | grep -q python3-matplotlib || fail "package Depends lacks python3-matplotlib"
-  dpkg-deb -f "$deb" Depends | grep -q python3-numpy || fail "package Depends lacks python3-numpy"
+  dpkg-deb -I "$deb" > "$WORK/deb.info"
+  grep -E "^ (Package|Version|Architecture|Depends):" "$WORK/deb.info"
+  depends=$(dpkg-deb -f "$deb" Depends)
+  # What the binary and the plugin link (dpkg-shlibdeps) and what the scripts need.
+  for dep in python3-matplotlib python3-numpy python3 bash libdeal.ii libvtk9 libfmt libgomp1; do
+    echo "$depends" | tr ',' '\n' | grep -q "^ *$dep" || fail "package Depends lacks $dep: $depends"
+  done
+  dpkg-deb -c "$deb" | awk '{print $6}' > "$WORK/deb.files"
+  outside=$(grep -v -E '^\./(usr(/.*)?)?$' "$WORK/deb.files" || true)
+  [ -z "$outside" ] || fail "package files outside /usr: $outside"
+  for f in ./usr/bin/sphfem ./usr/lib/sphfem/libsphfem_fem_plugin.so ./usr/share/sphfem/cases/taylor_bar/case.toml \
+           ./usr/share/sphfem/scripts/validate.sh ./usr/share/sphfem/reports/make_report.py ./usr/share/doc/sphfem/README.md; do
+    grep -qx "$f" "$WORK/deb.files" || fail "package lacks $f"
+  done
+  echo "install_check: package: $(wc -l < "$WORK/deb.files") entries, all under /usr; Depends ok"
   if grep -q -- "-march=native" "$BUILD_DEB/compile_commands.json"; then fail "$BUILD_DEB compiled with -march=native"; fi
   dpkg-deb -x "$deb" "$WORK/deb"
   check "$WORK/deb/usr" package

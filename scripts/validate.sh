@@ -125,18 +125,22 @@ converge_case() {  # converge_case NAME LEVELS COARSEST_SPACING [--set ...]: sph
 }
 
 score_external() {  # every $OUT/external/<code>/<case>/source.toml against $OUT/<case> (docs/outputs.md)
-  # The report's two synthetic external sets (issue 16): our SPH run of the oscillating cylinder
-  # resampled on a jittered cloud, as .pvd/.vtp and as .csv (made again with --force).
-  if [ -d "$OUT/oscillating_cylinder/sph" ]; then
-    local f d
+  # The report's two synthetic external sets (issue 16), as .pvd/.vtp and as .csv (made again with
+  # --force): our SPH run of the oscillating cylinder resampled on a jittered cloud, and our
+  # dam_break_2d fluid particles each carried with a fixed jitter (compare/score.h).
+  local f d c interval
+  for c in oscillating_cylinder dam_break_2d; do
+    [ -d "$OUT/$c/sph" ] || continue
+    interval=()
+    [ "$c" = oscillating_cylinder ] && interval=(--frame-interval 0.05)
     for f in vtp csv; do
-      d="$OUT/external/synthetic_$f/oscillating_cylinder"
+      d="$OUT/external/synthetic_$f/$c"
       if [ "$FORCE" = 1 ] || [ ! -f "$d/source.toml" ]; then
-        "$BIN" score --synthetic "$OUT/oscillating_cylinder" --format "$f" --frame-interval 0.05 \
-          --label "synthetic_$f" --out "$d" || echo "validate: synthetic $f set not made (see above)"
+        "$BIN" score --synthetic "$OUT/$c" --format "$f" "${interval[@]}" \
+          --label "synthetic_$f" --out "$d" || echo "validate: synthetic $f set of $c not made (see above)"
       fi
     done
-  fi
+  done
   local src dir
   for src in "$OUT"/external/*/*/source.toml; do
     [ -f "$src" ] || continue

@@ -61,6 +61,18 @@ inline void edited_csv(const std::string& from, const std::filesystem::path& to,
   }
 }
 
+/// The synthetic external result sets of our run DIR/run in every accepted format, DIR/ext_<format>
+/// (sphfem score --synthetic, jitter j of the spacing; the log appended to DIR/log).
+inline void make_synthetic_sets(const std::filesystem::path& dir, double jitter)
+{
+  for (const char* f : {"vtp", "vtu", "csv"})
+    ASSERT_EQ(sh(fmt::format("{0} score --synthetic {1}/run --format {2} --jitter {3} --label synthetic_{2} --out "
+                             "{1}/ext_{2} >> {1}/log",
+                             SPHFEM_BINARY, dir.string(), f, jitter)),
+              0)
+        << f;
+}
+
 /// A bad or partial result set made from a good CSV one, and what the refusal must say.
 struct BadInput {
   const char* name;

@@ -67,11 +67,7 @@ class ScoreDamBreakA16 : public ::testing::Test {
     ASSERT_EQ(sh(fmt::format("{} run {} --out {}/run --set discretisation.spacing={} --quiet > {}/log 2>&1",
                              SPHFEM_BINARY, c, dir.string(), kH, dir.string())),
               0);
-    for (const char* f : {"vtp", "vtu", "csv"})
-      ASSERT_EQ(sh(fmt::format("{0} score --synthetic {1}/run --format {2} --jitter {3} --label synthetic_{2} --out "
-                               "{1}/ext_{2} >> {1}/log",
-                               SPHFEM_BINARY, dir.string(), f, kJitter)),
-                0);
+    sphfem::test::make_synthetic_sets(dir, kJitter);
     const auto h = sphfem::compare::read_history((dir / "run" / "sph" / "history.csv").string());
     t_all = h.column("time_s");
     x_all = h.column("surge_front_m");
@@ -132,6 +128,50 @@ TEST_F(ScoreDamBreakA16, BadOrPartialInputIsRefusedWithExit2AndWhatWasExpected)
           {"short", [](auto& f) { return std::stod(f[0]) < 0.5; }, "expected frames up to the case's end time"},
       },
       fmt::format("dam_break_2d {{csv}} --reference {}/run", dir.string()));
+}
+
+// The report (issue 16 item 2): the two synthetic sets placed as external result sets under
+// outputs/external/<code>/dam_break_2d/ (source.toml as sphfem score --synthetic writes it), scored
+// with --source as scripts/validate.sh does, must appear in the Fluids section, marked external,
+// with their surge-front RMS (make_report.py's ".4g" form) beside ours, and drawn in the surge-front
+// figure (its caption names them). Skipped when Debian's python3 lacks matplotlib/numpy.
+TEST_F(ScoreDamBreakA16, ReportShowsTheExternalSetsBesideOursInTheFluidsSection)
+{
+  if (sh("/usr/bin/python3 -c 'import matplotlib, numpy' > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "/usr/bin/python3 has no matplotlib/numpy";
+  const fs::path out = dir / "report_outputs";
+  fs::remove_all(out);
+  fs::create_directories(out / "external");
+  fs::copy(dir / "run", out / "dam_break_2d", fs::copy_options::recursive);
+  std::vector<double> rms;
+  for (const char* f : {"vtp", "csv"}) {
+    const fs::path set = out / "external" / fmt::format("synthetic_{}", f) / "dam_break_2d";
+    fs::create_directories(set.parent_path());
+    fs::copy(dir / fmt::format("ext_{}", f), set, fs::copy_options::recursive);
+    ASSERT_EQ(sh(fmt::format("{} score --source {}/source.toml --reference {}/dam_break_2d --out {}/score > /dev/null",
+                             SPHFEM_BINARY, set.string(), out.string(), set.string())),
+              0)
+        << f;
+    rms.push_back(load_json(set / "score" / "score.json")["surge_front"]["rms_Z_over_a"].get<double>());
+  }
+  ASSERT_EQ(sh(fmt::format("/usr/bin/python3 {}/reports/make_report.py --outputs {} --out {}/report > {}/report.log 2>&1",
+                           SPHFEM_SOURCE_DIR, out.string(), dir.string(), dir.string())),
+            0)
+      << sphfem::test::slurp(dir / "report.log");
+  const std::string html = sphfem::test::slurp(dir / "report" / "index.html");
+  const auto fluids = html.find("<h2 id=\"fluids\"");
+  ASSERT_NE(fluids, std::string::npos);
+  const auto next = html.find("<h2", fluids + 1);
+  const std::string section = html.substr(fluids, next == std::string::npos ? std::string::npos : next - fluids);
+  EXPECT_EQ(section.find("reports/external.py failed"), std::string::npos) << section;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const std::string code = k == 0 ? "synthetic_vtp" : "synthetic_csv";
+    EXPECT_NE(section.find(code + " (external)</th>"), std::string::npos) << code << " column";
+    EXPECT_NE(section.find(fmt::format("<td>{:.4g}</td>", rms[k])), std::string::npos) << code << " RMS " << rms[k];
+    EXPECT_NE(section.find(fmt::format("{} (external) RMS {:.3f}", code, rms[k])), std::string::npos)
+        << code << " in the surge-front caption";
+  }
+  EXPECT_TRUE(fs::exists(dir / "report" / "figures" / "fluid_surge_front.png"));
 }
 
 }  // namespace

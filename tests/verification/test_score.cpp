@@ -40,10 +40,7 @@ class ScoreCoarseCylinder : public ::testing::Test {
     ASSERT_EQ(sh(fmt::format("{} run {} --out {}/run --set discretisation.spacing=0.16 --quiet > {}/log 2>&1",
                              SPHFEM_BINARY, c, dir.string(), dir.string())),
               0);
-    for (const char* f : {"vtp", "vtu", "csv"})
-      ASSERT_EQ(sh(fmt::format("{} score --synthetic {}/run --format {} --label synthetic_{} --out {}/ext_{} >> {}/log",
-                               SPHFEM_BINARY, dir.string(), f, f, dir.string(), f, dir.string())),
-                0);
+    sphfem::test::make_synthetic_sets(dir, 0.1);  // the jitter of sphfem score --synthetic's default
   }
   static std::string results(const std::string& f)
   {
@@ -154,11 +151,7 @@ class ScoreTaylorBarCoarsest : public ::testing::Test {
                              "{0} compare {2}/run >> {2}/log 2>&1",
                              SPHFEM_BINARY, c, dir.string(), kH)),
               0);
-    for (const char* f : {"vtp", "vtu", "csv"})
-      ASSERT_EQ(sh(fmt::format("{0} score --synthetic {1}/run --format {2} --jitter {3} --label synthetic_{2} --out "
-                               "{1}/ext_{2} >> {1}/log",
-                               SPHFEM_BINARY, dir.string(), f, kJitter)),
-                0);
+    sphfem::test::make_synthetic_sets(dir, kJitter);
   }
   /// What sphfem score is given: the .pvd (vtp), the frame files alone (vtu), the CSV.
   static std::string results(const std::string& f)
