@@ -17,6 +17,7 @@ pkgs=(
   libomp-dev               #         OpenMP runtime headers
   python3-matplotlib python3-numpy   # report figures (Debian's /usr/bin/python3)
   python3-sympy            # 1.11.1  verification/generate_mms.py (regenerates the committed MMS source terms)
+  strace                   # 6.1     scripts/install_check.sh: nothing of the source tree read from an install
   # make test-race / make fuzz (docs/DEVELOPING.md): Clang, LLVM's OpenMP runtime with its Archer
   # race-checker tool (/usr/lib/llvm-14/lib/libarcher.so), and the sanitizer + libFuzzer runtimes
   # (a Recommends of clang-14 that --no-install-recommends skips, so it is named here).

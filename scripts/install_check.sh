@@ -10,7 +10,7 @@
 #                   python3-numpy; every file under /usr; no -march=native), unpack it and run the
 #                   same check from the unpacked /usr
 #   --package-only  the package check alone (its own CI stage, .ci/run)
-# Exit 0 when every check holds; the failing check is named otherwise.
+# Needs strace (scripts/install-deps.sh). Exit 0 when every check holds; the failing check is named otherwise.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SRC=$(pwd)
@@ -38,9 +38,17 @@ check() {
     [ -f "$prefix/$f" ] || fail "$label: $prefix/$f not installed"
   done
   # The smallest shipped case (2500 particles, 200 steps; seconds) through `sphfem validate`, then
-  # `sphfem report` again on the same outputs, both from $run.
-  (cd "$run" && env -u SPHFEM_DATA_DIR OMP_NUM_THREADS=1 "$prefix/bin/sphfem" validate --cases taylor_green) \
-    || fail "$label: sphfem validate --cases taylor_green"
+  # `sphfem report` again on the same outputs, both from $run. Every file-system call of the
+  # validation (sphfem, validate.sh, python3) is traced: none may name the source tree, which the
+  # binary knows (its build-tree fallback, apps/install_paths.h) but an install must not use.
+  # OLDPWD (this script's cd from the source tree) is dropped: bash stats it at start-up.
+  (cd "$run" && env -u SPHFEM_DATA_DIR -u OLDPWD OMP_NUM_THREADS=1 strace -f -qq -e trace=%file -o "$run.trace" \
+     "$prefix/bin/sphfem" validate --cases taylor_green) || fail "$label: sphfem validate --cases taylor_green"
+  if grep -F -e "\"$SRC/" -e "\"$SRC\"" "$run.trace" > "$run.source"; then
+    fail "$label: the validation from $prefix touched the source tree $SRC: $(head -3 "$run.source")"
+  fi
+  grep -qF "\"$prefix/share/sphfem/cases/taylor_green/case.toml\"" "$run.trace" \
+    || fail "$label: the trace does not show the case read from $prefix (is strace tracing?)"
   grep -q "^# Resolved from $prefix/share/sphfem/cases/taylor_green/case.toml" "$run/outputs/taylor_green/case.resolved.toml" \
     || fail "$label: the run did not read its case from $prefix/share/sphfem ($(head -1 "$run/outputs/taylor_green/case.resolved.toml"))"
   rm -rf "$run/reports"
@@ -51,7 +59,7 @@ check() {
   (cd "$run" && SPHFEM_DATA_DIR="$run" "$prefix/bin/sphfem" report >/dev/null 2>"$run/err") || rc=$?
   [ "$rc" = 2 ] && grep -q "expected a directory holding cases/" "$run/err" \
     || fail "$label: SPHFEM_DATA_DIR without cases/ gave exit $rc: $(cat "$run/err")"
-  echo "install_check: $label: validate and report from $prefix: ok"
+  echo "install_check: $label: validate and report from $prefix: ok ($(wc -l < "$run.trace") file-system calls traced, none in $SRC)"
 }
 
 start=$(date +%s)
