@@ -120,6 +120,15 @@ def _figures(page, run, sets, title):
                          "to the top face).")
 
 
+def sources_table(sets, table, esc, fmt):
+    """Where each external set comes from (its source.toml) and where its score is."""
+    return table(["code (external)", "version", "settings", "particles", "frames", "score"],
+                 [[f"{esc(c)} (external)", esc(src.get("version", "")), esc(src.get("settings", "")),
+                   fmt((s or {}).get("particles")), fmt((s or {}).get("frames")),
+                   esc(os.path.join(d, "score", "score.json")) if s else "<b>not scored</b>"]
+                  for c, d, src, s in sets])
+
+
 def add_to_case(page, run, outputs, title, table, esc, fmt):
     """The external rows, sources and figures of one case section (nothing when there are none)."""
     sets = external_sets(outputs, run.name)
@@ -127,11 +136,7 @@ def add_to_case(page, run, outputs, title, table, esc, fmt):
         return
     page.p(f"<b>External codes</b> ({len(sets)} result set(s) under {esc(os.path.join(outputs, 'external'))}/&lt;code&gt;/"
            f"{esc(run.name)}/, scored by <code>sphfem score</code> against the same FE reference; marked external):")
-    page.raw(table(["code (external)", "version", "settings", "particles", "frames", "score"],
-                   [[f"{esc(c)} (external)", esc(src.get("version", "")), esc(src.get("settings", "")),
-                     fmt((s or {}).get("particles")), fmt((s or {}).get("frames")),
-                     esc(os.path.join(d, "score", "score.json")) if s else "<b>not scored</b>"]
-                    for c, d, src, s in sets]))
+    page.raw(sources_table(sets, table, esc, fmt))
     page.raw(table(["metric (against FE)", "CSPH (ours)"] + [f"{c} (external)" for c, _, _, _ in sets],
                    metric_rows(run.metrics, sets, fmt)))
     _figures(page, run, sets, title)
@@ -162,11 +167,7 @@ def add_to_fluids(page, outputs, table, esc, fmt):
                f"{esc(os.path.join(outputs, 'external'))}/&lt;code&gt;/{esc(case)}/, scored by <code>sphfem score</code> "
                f"against the experiment the case ships; marked external, drawn dotted with triangles in the "
                f"surge-front figure):")
-        page.raw(table(["code (external)", "version", "settings", "particles", "frames", "score"],
-                       [[f"{esc(c)} (external)", esc(src.get("version", "")), esc(src.get("settings", "")),
-                         fmt((s or {}).get("particles")), fmt((s or {}).get("frames")),
-                         esc(os.path.join(d, "score", "score.json")) if s else "<b>not scored</b>"]
-                        for c, d, src, s in sets]))
+        page.raw(sources_table(sets, table, esc, fmt))
         sf = [(s or {}).get("surge_front", {}) for _, _, _, s in sets]
         ours = next((f.get("ours_rms_Z_over_a_raw") for f in sf if f.get("ours_rms_Z_over_a_raw") is not None), None)
         rows = [["RMS of Z/a − Martin & Moyce (Z/a < 4), front corrected by the half spacing", "–"] +
