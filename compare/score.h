@@ -20,7 +20,9 @@
 //   fields       every point array the cloud shares with the FE output, FE interpolated at X_i.
 //   Taylor bar   final length, impact radius (lip), max equivalent plastic strain when given.
 //   dam break    surge front Z/a = (max_i x_i - x0)/a against Martin & Moyce (1952), the RMS over
-//                the experimental points with Z/a < 4, as reports/fluids.py does for our runs.
+//                the experimental points with Z/a < 4, as reports/fluids.py does for our runs;
+//                frames up to the case's end time, none further apart than its output.vtu_interval
+//                (the front is interpolated linearly between frames).
 // Half-spacing bias: particle centres of most codes sit about d/2 inside the body surface, while our
 // nodes lie on it. The offset is measured on the t = 0 frame against the case geometry, delta =
 // (surface coordinate) - (outermost particle centre), and added back with the material stretch at
