@@ -20,7 +20,9 @@
 //   fields       every point array the cloud shares with the FE output, FE interpolated at X_i.
 //   Taylor bar   final length, impact radius (lip), max equivalent plastic strain when given.
 //   dam break    surge front Z/a = (max_i x_i - x0)/a against Martin & Moyce (1952), the RMS over
-//                the experimental points with Z/a < 4, as reports/fluids.py does for our runs.
+//                the experimental points with Z/a < 4, as reports/fluids.py does for our runs;
+//                frames up to the case's end time, none further apart than its output.vtu_interval
+//                (the front is interpolated linearly between frames).
 // Half-spacing bias: particle centres of most codes sit about d/2 inside the body surface, while our
 // nodes lie on it. The offset is measured on the t = 0 frame against the case geometry, delta =
 // (surface coordinate) - (outermost particle centre), and added back with the material stretch at
@@ -82,8 +84,14 @@ namespace sphfem::compare {
 /// positions and scalar point arrays interpolated from the run's mesh (compare/mesh_interpolator.h).
 ParticleSeries resample_run(const std::string& pvd, double h, double jitter, unsigned seed);
 
+/// The fluid analogue (a run without a mesh, e.g. the dam break): our run's fluid particles (the
+/// `kind` array 0; wall particles dropped), each carried with a fixed uniform random offset in
+/// [-jitter h, jitter h]^dim (seed fixed): the cloud X_i + e_i moved by our particles' displacements,
+/// so any extreme coordinate (the surge front) differs from ours by at most jitter h.
+ParticleSeries jitter_particles(const std::string& pvd, double h, double jitter, unsigned seed);
+
 /// Writes `s` as FORMAT in DIR: "vtu" / "vtp" (DIR/particles.pvd + one file per frame, ids in the
-/// `id` array) or "csv" (DIR/particles.csv). Returns the path to give sphfem score.
+/// `id` array, the frame's time also as the field array TimeValue) or "csv" (DIR/particles.csv). Returns the path to give sphfem score.
 std::string write_particle_series(const ParticleSeries& s, const std::string& dir, const std::string& format);
 
 }  // namespace sphfem::compare
