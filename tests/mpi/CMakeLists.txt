@@ -16,5 +16,5 @@ target_compile_definitions(mpi_tests PRIVATE SPHFEM_SOURCE_DIR="${PROJECT_SOURCE
                                              SPHFEM_BINARY="$<TARGET_FILE:sphfem>"
                                              SPHFEM_MPIEXEC="${MPIEXEC_EXECUTABLE}")
 add_dependencies(mpi_tests sphfem)
-gtest_discover_tests(mpi_tests PROPERTIES LABELS verification RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60
+gtest_discover_tests(mpi_tests PROPERTIES LABELS mpi RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60
                      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

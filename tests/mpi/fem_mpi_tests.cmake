@@ -22,7 +22,7 @@ if(SPHFEM_MPIEXEC AND SPHFEM_PYTHON3)
                        -DCASE=${_case} -DSETS=${_sets} -DRANKS=${_n}
                        -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/mpi_fem_${_name}
                        -P ${CMAKE_CURRENT_LIST_DIR}/fem_mpi_run.cmake)
-      set_tests_properties(mpi.fem_${_name}_ranks${_n} PROPERTIES LABELS verification RUN_SERIAL TRUE)
+      set_tests_properties(mpi.fem_${_name}_ranks${_n} PROPERTIES LABELS mpi RUN_SERIAL TRUE)
       if(_n EQUAL 1)  # the reference run, once per case
         set_tests_properties(mpi.fem_${_name}_ranks1 PROPERTIES FIXTURES_SETUP mpi_fem_${_name})
       else()
