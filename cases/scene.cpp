@@ -32,9 +32,10 @@ void read_time_keys(CaseReader& r, Scene& s, bool fluid)
                         Range::open_closed(0.0, 1.0))
             : r.real_or("time.courant", 0.0, "-",
                         "safety factor alpha of the solver's stable step from the current state, every step "
-                        "(docs/method.md, Time step); absent: the solver's default (SPH 0.5 of the operator's "
-                        "linear limit beta h0 / c_L, FE 0.5 of min_e l_e / c_e); an override for studies",
-                        Range::open_closed(0.0, 1.0));
+                        "(docs/method.md, Time step); absent: the solver's default (SPH 0.8 of the "
+                        "operator's linear limit beta h0 / c_L with per-particle weights, FE 0.5 of min_e l_e / c_e); "
+                        "an override for studies (above 1: past the linear limit, for stability sweeps)",
+                        Range::open_closed(0.0, 2.0));
 }
 
 /// [output] keys common to solids and fluids.

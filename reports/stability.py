@@ -113,7 +113,8 @@ def state_courant_figure(data, figures_dir):
                                                        if e.get("courant_unstable") else " (all probed stable)")
         rows.append(f"{k}: {lim}")
     for a in (ax, bx):
-        a.axvline(0.5, color="k", ls="--", lw=1, label="defaults (SPH 0.5, FE 0.5)")
+        a.axvline(0.8, color="k", ls="--", lw=1, label="SPH default 0.8")
+        a.axvline(0.5, color="k", ls=":", lw=1, label="FE default 0.5")
         a.set_xlabel("safety factor alpha (time.courant) [-]")
     ax.set_ylabel("steps to time.end")
     bx.set_ylabel("energy balance error (x: unstable)")
@@ -122,7 +123,8 @@ def state_courant_figure(data, figures_dir):
     bx.set_title("... and stability")
     png = _save(fig, figures_dir, "stability_state_courant.png")
     caption = ("Each solver takes dt = alpha x (its stable step of the current state) every step: SPH "
-               "alpha beta h0 / c_L,max, FE alpha min_e l_e / c_e (docs/method.md, Time step). Whole runs of "
+               "alpha beta h0 / sqrt(max_a w_a c_L,a^2) with per-particle operator weights w_a, FE alpha min_e l_e / c_e "
+               "(docs/method.md, Time step). Whole runs of "
                "shipped cases; unstable = stopped (det F <= 0, energy blow-up) or energy balance above 10 %. "
                + "; ".join(rows) + ".")
     return ("Courant sweeps of the state-based stable step (the solvers' default safety factors)", png, caption)

@@ -23,15 +23,22 @@ SRC = os.path.dirname(HERE)
 TAYLOR = os.path.join(SRC, "cases", "taylor_bar", "case.toml")
 CYLINDER = os.path.join(SRC, "cases", "oscillating_cylinder", "case.toml")
 
-# key: (solver, case file, overrides, alphas). The elastic bar: the cylinder, 3-D neo-Hookean, its
-# base fixed; the Taylor bar at the study's levels (R/2.5 = 1.28 mm, R/5 = 0.64 mm).
+# key: (solver, case file, overrides, alphas). The Taylor bar at the study's levels (R/2.5 = 1.28 mm,
+# R/5 = 0.64 mm); the oscillating cylinder (3-D neo-Hookean, base fixed) at 0.08 and 0.04 m; the
+# elastic bar: the Taylor bar's geometry, copper's elastic constants under the neo-Hookean law
+# (elastic_bar_case below), at 227 m/s into the wall: the impact face of the Taylor bar without
+# plastic flow, so its surface modes stay those of an elastic body (docs/method.md, "Time step").
+ELASTIC_BAR = "elastic_bar"  # written under --out by elastic_bar_case()
 CONFIGS = {
-    "sph_taylor_bar_R2.5": ("sph", TAYLOR, ["discretisation.spacing=0.00128"], [0.5, 0.7, 1.0]),
-    "sph_taylor_bar_R5": ("sph", TAYLOR, [], [0.5, 0.7, 0.85, 1.0]),
+    "sph_taylor_bar_R2.5": ("sph", TAYLOR, ["discretisation.spacing=0.00128"], [0.5, 0.8, 1.0, 1.2, 1.4]),
+    "sph_taylor_bar_R5": ("sph", TAYLOR, [], [0.8, 1.2]),
     "fem_taylor_bar_R2.5": ("fem", TAYLOR, ["discretisation.spacing=0.00128"], [0.5, 0.8]),
     "fem_taylor_bar_R5": ("fem", TAYLOR, [], [0.5]),
-    "sph_cylinder_0.08": ("sph", CYLINDER, [], [0.5, 0.7]),
+    "sph_cylinder_0.08": ("sph", CYLINDER, [], [0.5, 0.8, 0.9, 0.95, 1.0, 1.1]),
+    "sph_cylinder_0.04": ("sph", CYLINDER, ["discretisation.spacing=0.04"], [0.8, 0.9, 1.0]),
     "fem_cylinder_0.08": ("fem", CYLINDER, [], [0.5, 0.8]),
+    "sph_elastic_bar_R2.5": ("sph", ELASTIC_BAR, ["discretisation.spacing=0.00128"], [0.5, 0.8, 1.0, 1.2, 1.4]),
+    "sph_elastic_bar_R5": ("sph", ELASTIC_BAR, [], [0.8, 1.2]),
 }
 QUICK = ["sph_taylor_bar_R2.5", "fem_taylor_bar_R2.5", "sph_cylinder_0.08", "fem_cylinder_0.08"]
 METRICS = ["final_length_m", "impact_radius_m"]
@@ -50,6 +57,25 @@ def run(binary, solver, case, overrides, alpha, out_dir, threads, force):
             sys.exit(f"state_courant_sweep: {' '.join(cmd)} failed ({r.returncode}):\n{r.stderr}")
     with open(summary) as f:
         return json.load(f)[solver]
+
+
+def elastic_bar_case(out):
+    """The elastic bar: cases/taylor_bar/case.toml with its [material] block replaced by copper's
+    elastic constants (E = 117 GPa, nu = 0.35: mu = E / (2 (1 + nu)), K = E / (3 (1 - 2 nu))) under
+    the neo-Hookean law; everything else (geometry, 227 m/s, wall, 80 us, kernel) the Taylor bar's."""
+    with open(TAYLOR) as f:
+        text = f.read()
+    start = text.index("[material]")
+    end = text.index("[initial]")
+    E, nu = 117e9, 0.35
+    material = (f"[material]\nmodel = \"neo_hookean\"\ndensity = 8930.0\n"
+                f"shear_modulus = {E / (2 * (1 + nu))!r}\nbulk_modulus = {E / (3 * (1 - 2 * nu))!r}\n\n")
+    text = text[:start] + material + text[end:]
+    text = text.replace('name = "taylor_bar"', 'name = "elastic_bar"')
+    path = os.path.join(out, "stability", "elastic_bar.toml")
+    with open(path, "w") as f:
+        f.write(text)
+    return path
 
 
 def main():
@@ -72,8 +98,11 @@ def main():
             results = json.load(f)
     except (OSError, ValueError):
         results = {}
+    elastic_bar = elastic_bar_case(a.out)
     for key in keys:
         solver, case, overrides, alphas = CONFIGS[key]
+        if case == ELASTIC_BAR:
+            case = elastic_bar
         probes = []
         for alpha in alphas:
             d = os.path.join(a.out, "stability", "state_courant_runs", key, f"courant{alpha:g}")
@@ -99,7 +128,8 @@ def main():
                 p["message"] = f"{', '.join(off)} off by more than {100 * METRIC_BOUND:g} % from alpha {ref['courant']:g}"
         stable = [p["courant"] for p in probes if p["stable"]]
         unstable = [p["courant"] for p in probes if not p["stable"]]
-        results[key] = {"solver": solver, "case": os.path.basename(os.path.dirname(case)), "overrides": overrides,
+        name = "elastic_bar" if case == elastic_bar else os.path.basename(os.path.dirname(case))
+        results[key] = {"solver": solver, "case": name, "overrides": overrides,
                         "rule": "state-based stable step every step (docs/method.md, Time step)",
                         "courant_stable": max([c for c in stable if not unstable or c < min(unstable)], default=0.0),
                         "courant_unstable": min(unstable) if unstable else None, "probes": probes}

@@ -13,11 +13,17 @@
 // for dt omega_max <= 2, so dt <= 2 / (c_L max_k |s(k)|) = beta h0 / c_L, beta = 2 / (h0 max_k |s|).
 // For the Wendland C2 kernel beta = 1.72 at h / dx = 1.3 and 1.76 at h / dx = 1.0: the corrected
 // operator's eigenvalue scale is 1 / h0 (as Eq. 13 writes it), not 1 / dx, so the smallest cell edge
-// of the node set (the old rule's length, 0.41 h0 at R/5 of the Taylor bar) does not enter. A free
-// surface makes some modes stiffer than the bulk: the linearised limit of finite bodies at X is
-// 0.63-0.64 beta (Lanczos, courant_sweep.json: 2-D cantilever 1.475 / 2.292, 3-D cylinder
-// 1.926 / 3.063), so alpha = 0.5 keeps a 20 % margin there; the Taylor bar's compressed face
-// takes more (docs/method.md, "Time step").
+// of the node set (the old rule's length, 0.41 h0 at R/5 of the Taylor bar) does not enter.
+//
+// Per-particle operator weights (operator_row_weights below). A free surface makes some modes
+// stiffer than the bulk (linearised limit of the oscillating cylinder at X, h / dx = 1.0: 0.62-0.64
+// beta by Lanczos), so one alpha of the bulk rule had to stay under that everywhere. Gershgorin's
+// theorem on each particle's row of the linearised operator, normalised by its lattice value,
+// gives w_a >= 1 (1 in the bulk, 1.4-2.2 on faces, edges and corners), and the step is
+//   dt = alpha beta h0 / sqrt(max_a w_a c_L,a^2),
+// one multiply per particle in the same max-reduction. The cylinder's runs are then stable to
+// alpha ~0.95 (1.0: the energy error jumps 8x), the Taylor bar's beyond 1.0; default alpha = 0.8
+// (kSphCourant). Measured: docs/method.md, "Time step".
 #pragma once
 
 #include <algorithm>
@@ -26,30 +32,33 @@
 
 #include <Eigen/Dense>
 
+#include "sph/corrected_gradient.h"
 #include "sph/kernels.h"
 
 namespace sphfem::sph {
 
 /// Default safety factor alpha of the TL-SPH solid's stable step (time.courant overrides it),
-/// a fraction of the discrete operator's linear bulk limit (measured: docs/method.md).
-constexpr double kSphCourant = 0.5;
+/// a fraction of the discrete operator's linear limit with the per-particle weights (banner;
+/// measured: docs/method.md).
+constexpr double kSphCourant = 0.8;
 
-/// Courant limit of the corrected TL-SPH force on the infinite regular lattice (the bulk), by its
-/// dispersion relation: 2 / (dx max_k |s(k)|) in units of the lattice spacing dx (k scanned over
-/// [0, pi/dx]^dim with `samples` points per axis, which covers the Brillouin zone by the lattice
-/// symmetries). Linearised about X, u_b = U exp(i k.X_b) gives F - I = i U (x) s(k) (the cosine
-/// part vanishes: g_ab is odd in X_b - X_a), and rho omega^2 U = [(lambda + mu) s (x) s + mu |s|^2 I] U,
-/// whose largest root is omega = c |s(k)|. The checkerboard k = (pi/dx, ...) has s = 0: the
-/// zero-energy mode of sph/hourglass.h.
 template <int dim>
-double bulk_courant_limit(KernelType type, double smoothing_ratio, int samples = 61)
+struct LatticeRow {
+  std::vector<Eigen::Matrix<double, dim, 1>> r;  ///< X_b - X_a
+  std::vector<Eigen::Matrix<double, dim, 1>> g;  ///< corrected gradients L ghat_ab, V_b = 1
+};
+
+/// The corrected-gradient row of a particle of the infinite regular lattice (dx = 1, h = smoothing_ratio).
+template <int dim>
+LatticeRow<dim> lattice_row(KernelType type, double smoothing_ratio)
 {
   using Vec = Eigen::Matrix<double, dim, 1>;
   using Mat = Eigen::Matrix<double, dim, dim>;
   const Kernel<dim> kernel(type, smoothing_ratio);  // dx = 1, h = smoothing_ratio
   const int reach = static_cast<int>(std::ceil(kernel.support())) + 1;
-  std::vector<Vec> r;  // X_b - X_a
-  std::vector<Vec> g;  // V_b grad W_b(X_a), V_b = 1
+  LatticeRow<dim> row;
+  std::vector<Vec>& r = row.r;
+  std::vector<Vec>& g = row.g;
   Eigen::Matrix<int, dim, 1> i = Eigen::Matrix<int, dim, 1>::Constant(-reach);
   while (true) {
     const Vec d = i.template cast<double>();
@@ -66,6 +75,23 @@ double bulk_courant_limit(KernelType type, double smoothing_ratio, int samples =
   for (std::size_t b = 0; b < r.size(); ++b) M += r[b] * g[b].transpose();
   const Mat L = M.inverse().transpose();
   for (auto& gb : g) gb = L * gb;
+  return row;
+}
+
+/// Courant limit of the corrected TL-SPH force on the infinite regular lattice (the bulk), by its
+/// dispersion relation: 2 / (dx max_k |s(k)|) in units of the lattice spacing dx (k scanned over
+/// [0, pi/dx]^dim with `samples` points per axis, which covers the Brillouin zone by the lattice
+/// symmetries). Linearised about X, u_b = U exp(i k.X_b) gives F - I = i U (x) s(k) (the cosine
+/// part vanishes: g_ab is odd in X_b - X_a), and rho omega^2 U = [(lambda + mu) s (x) s + mu |s|^2 I] U,
+/// whose largest root is omega = c |s(k)|. The checkerboard k = (pi/dx, ...) has s = 0: the
+/// zero-energy mode of sph/hourglass.h.
+template <int dim>
+double bulk_courant_limit(KernelType type, double smoothing_ratio, int samples = 61)
+{
+  using Vec = Eigen::Matrix<double, dim, 1>;
+  const LatticeRow<dim> row = lattice_row<dim>(type, smoothing_ratio);
+  const std::vector<Vec>& r = row.r;
+  const std::vector<Vec>& g = row.g;
   double best = 0.0;
   const double pi = 3.14159265358979323846;
   Eigen::Matrix<int, dim, 1> j = Eigen::Matrix<int, dim, 1>::Zero();
@@ -88,6 +114,61 @@ template <int dim>
 double operator_step_factor(KernelType type, double smoothing_ratio)
 {
   return bulk_courant_limit<dim>(type, smoothing_ratio, 25) / smoothing_ratio;
+}
+
+/// Gershgorin row bound of the particle's corrected-gradient row, rho_a = sum_b |g_b(X_a)| (self
+/// term -L_a s_a included), on the lattice of `lattice_row` in units of 1 / dx.
+template <int dim>
+double lattice_row_norm(KernelType type, double smoothing_ratio)
+{
+  double rho = 0.0;
+  for (const auto& gb : lattice_row<dim>(type, smoothing_ratio).g) rho += gb.norm();
+  return rho;
+}
+
+/// Per-particle operator weights w_a >= 1 of the stable step (banner, "per-particle operator
+/// factor"): dt = alpha beta h0 / sqrt(max_a w_a c_L,a^2). Linearised with a local modulus M the
+/// TL-SPH force is K = G^T V M G (Eq. 16-17: f = -G^T V P, P = M G u), G the corrected-gradient
+/// operator, (G u)_c = sum_b (u_b - u_c) g_b(X_c); with the lumped mass rho0 V, Gershgorin's theorem
+/// on row a of (rho0 V)^-1 K bounds omega_max^2 by max_a (M / rho0) R_a,
+///   R_a = (1 / V_a) sum_c V_c |G_ca| rho_c,   rho_c = sum_b |G_cb|  (the row norm of c),
+/// G_ca = g_a(X_c) = L_c V_a w_ca (c != a), G_aa = -L_a s_a: a one-time pass over the reference rows
+/// (the row of a lists its neighbours c, f_ca = f_ac). On the regular lattice R = rho^2 everywhere,
+/// and Gershgorin overestimates the dispersion limit by a constant (rho^2 against max_k |s(k)|^2):
+/// w_a = R_a / R_bulk removes that constant, so w = 1 in the bulk (dt = the dispersion limit) and
+/// w_a > 1 where a truncated support makes L_a and s_a large (free surfaces, edges, corners).
+/// Clamped at 1: no particle runs past the lattice's exact limit (jittered clouds). `h0` and
+/// `smoothing_ratio` give the lattice spacing dx = h0 / smoothing_ratio of R_bulk.
+template <int dim>
+std::vector<double> operator_row_weights(const ReferenceGradients<dim>& grad,
+                                         const std::vector<Eigen::Matrix<double, dim, 1>>& X, KernelType type,
+                                         double h0, double smoothing_ratio)
+{
+  const std::size_t n = X.size();
+  const auto& rows = grad.rows;
+  std::vector<double> rho(n, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < n; ++c) {
+    double sum = (grad.correction[c] * grad.self_sum[c]).norm();  // |G_cc|
+    for (std::int64_t k = rows.offset[c]; k < rows.offset[c + 1]; ++k)
+      if (rows.index[k] != static_cast<std::int32_t>(c)) sum += (grad.correction[c] * grad.plain_gradient(c, k, X)).norm();
+    rho[c] = sum;
+  }
+  const double rho_bulk = lattice_row_norm<dim>(type, smoothing_ratio) * smoothing_ratio / h0;
+  const double r_bulk = rho_bulk * rho_bulk;
+  std::vector<double> w(n, 1.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) {
+    double r = (grad.correction[a] * grad.self_sum[a]).norm() * rho[a];  // c = a
+    for (std::int64_t k = rows.offset[a]; k < rows.offset[a + 1]; ++k) {
+      const std::int32_t c = rows.index[k];
+      if (c == static_cast<std::int32_t>(a)) continue;
+      // V_c |G_ca| / V_a = V_c |L_c w_ca|, w_ca = -w_ac (the same f_ac)
+      r += grad.volume[c] * (grad.correction[c] * grad.kernel_gradient(a, k, X)).norm() * rho[c];
+    }
+    w[a] = std::max(1.0, r / r_bulk);
+  }
+  return w;
 }
 
 }  // namespace sphfem::sph

@@ -117,7 +117,10 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
   // The stable step of the state (sph/stable_step.h): dt = alpha beta h0 / c_L,max every step.
   step_factor_ = operator_step_factor<dim>(parse_kernel(scene.sph.kernel), scene.sph.smoothing_ratio);
   courant_ = scene.time.courant > 0.0 ? scene.time.courant : kSphCourant;
-  lagrangian_modulus_max_ = law_.p_wave_modulus();  // F = I
+  operator_weight_ = operator_row_weights<dim>(grad_, nodes.X, parse_kernel(scene.sph.kernel), kernel_.h(),
+                                               scene.sph.smoothing_ratio);
+  // F = I: c_L = c everywhere, the stiffest row sets the first step.
+  lagrangian_modulus_max_ = law_.p_wave_modulus() * *std::max_element(operator_weight_.begin(), operator_weight_.end());
   dt_ = current_stable_dt();
 
   passes_ = {fmt::format("deformation_gradient+stress (Eq. 16, 18; {})", scene.material.model),
@@ -189,9 +192,9 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t 
   dissipation += V * r.dissipation_density;
   // Both laws return a NaN stress for det F <= 0 or a non-finite F.
   if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
-  // The stable step of the state (sph/stable_step.h): max_a rho0 c_L^2 (materials/wave_speed.h),
-  // while r and F3 are in registers.
-  wave = std::max(wave, materials::lagrangian_wave_modulus(F3, r.wave_modulus));
+  // The stable step of the state (sph/stable_step.h): max_a w_a rho0 c_L^2 (materials/wave_speed.h,
+  // w_a the particle's operator weight), while r and F3 are in registers.
+  wave = std::max(wave, operator_weight_[a] * materials::lagrangian_wave_modulus(F3, r.wave_modulus));
 }
 
 template <int dim, class Law>
@@ -506,6 +509,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
   j["smoothing_length_m"] = kernel_.h();
   j["courant"] = courant_;
   j["step_factor_beta"] = step_factor_;
+  j["operator_weight_max"] = *std::max_element(operator_weight_.begin(), operator_weight_.end());
   j["kernel"] = scene_.sph.kernel;
   j["correction"] = scene_.sph.correction;
   j["passes"] = passes_;

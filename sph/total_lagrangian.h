@@ -100,10 +100,13 @@ class TotalLagrangianSolid {
   /// The stable step of the state of the last stress pass, alpha beta h0 / c_L,max
   /// (sph/stable_step.h), or time.step when set. The run loop asks it before every step.
   double current_stable_dt() const;
-  /// max_a rho0 c_L^2 over the particles at the last stress pass [Pa] (materials/wave_speed.h).
+  /// max_a w_a rho0 c_L^2 over the particles at the last stress pass [Pa] (materials/wave_speed.h,
+  /// w_a the per-particle operator weight of sph/stable_step.h).
   double lagrangian_modulus_max() const { return lagrangian_modulus_max_; }
   /// beta of sph/stable_step.h and the safety factor alpha in use.
   double step_factor() const { return step_factor_; }
+  /// w_a of sph/stable_step.h (operator_row_weights), per particle in node order.
+  const std::vector<double>& operator_weights() const { return operator_weight_; }
   double courant() const { return courant_; }
   double wave_speed() const { return wave_speed_; }
 
@@ -157,6 +160,7 @@ class TotalLagrangianSolid {
   double plastic_dissipation_ = 0.0;
   double dt_ = 0.0, wave_speed_ = 0.0;
   double step_factor_ = 0.0, courant_ = 0.0, lagrangian_modulus_max_ = 0.0;  ///< the stable step (stable_step.h)
+  std::vector<double> operator_weight_;  ///< w_a >= 1 of operator_row_weights (stable_step.h), per particle
   std::int64_t bad_particle_ = -1;
   std::vector<std::string> passes_;
   std::optional<RigidWall<dim>> wall_;  ///< rigid_wall pass, only when scene.boundary.wall

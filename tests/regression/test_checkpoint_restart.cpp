@@ -23,7 +23,7 @@ const std::string kTaylor = std::string(SPHFEM_SOURCE_DIR) + "/cases/taylor_bar/
 const std::string kCylinder = std::string(SPHFEM_SOURCE_DIR) + "/cases/oscillating_cylinder/case.toml";
 const std::string kDamBreak = std::string(SPHFEM_SOURCE_DIR) + "/cases/dam_break_2d/case.toml";
 
-/// The Taylor bar at R/2.5 to `end` (5 us: 32 steps; 80 us: about 2900), frames every 1 us.
+/// The Taylor bar at R/2.5 to `end` (5 us: 28 steps; 80 us: about 2600), frames every 1 us.
 std::vector<std::string> short_taylor(const std::string& solver, bool adaptive, const char* end = "5e-6")
 {
   std::vector<std::string> a = {"run",   kTaylor, "--solver", solver, "--set", "discretisation.spacing=0.00128",
@@ -69,7 +69,7 @@ void expect_refused(const std::vector<std::string>& args, const std::string& rea
 
 TEST(CheckpointRestart, SphSolidTaylorBarShortAdaptiveIsBitwise)
 {
-  // Cut at step 17 of 32: inside an output interval (about 6 steps per microsecond there).
+  // Cut at step 17 of 28: inside an output interval (about 6 steps per microsecond there).
   expect_restart_bitwise(dir("sph_taylor"), short_taylor("sph", true), 17);
 }
 
@@ -196,7 +196,7 @@ void expect_whole_files(const std::string& d)
 }  // namespace
 
 /// The uninterrupted 80 us Taylor bar the interrupted runs are compared with (long enough, about
-/// 2900 steps, that a signal sent after the first rows arrives mid-run). One directory per test:
+/// 2600 steps, that a signal sent after the first rows arrives mid-run). One directory per test:
 /// ctest runs each test in its own process, two at a time, and a shared directory was rewritten by
 /// one while the other compared with it.
 static std::string whole_taylor_80us()

@@ -3,11 +3,15 @@
 // a compressed state, c_L = c / stretch to the law's stress terms (materials/wave_speed.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <iostream>
 
 #include "cases/node_set.h"
 #include "common/test_scenes.h"
 #include "materials/neo_hookean.h"
+#include "sph/corrected_gradient.h"
+#include "sph/kernels.h"
 #include "sph/stable_step.h"
 #include "sph/total_lagrangian.h"
 
@@ -61,7 +65,12 @@ TEST(SphStableStep, CompressedStateScalesTheStepByTheStretch)
   // Hand value at F = I: alpha beta h0 / c, c = sqrt((K + 4/3 mu) / rho0).
   const double c = std::sqrt((scene.material.bulk_modulus + 4.0 / 3.0 * scene.material.shear_modulus) /
                              scene.material.density);
-  EXPECT_NEAR(dt1, solid.courant() * solid.step_factor() * scene.sph.smoothing_ratio * nodes.mean_edge_length / c,
+  // The per-particle operator weights (sph/stable_step.h) scale the speed of the stiffest row.
+  const auto& w = solid.operator_weights();
+  const double w_max = *std::max_element(w.begin(), w.end());
+  EXPECT_NEAR(dt1,
+              solid.courant() * solid.step_factor() * scene.sph.smoothing_ratio * nodes.mean_edge_length /
+                  (c * std::sqrt(w_max)),
               1e-12 * dt1);
   const double M1 = held_compression_modulus(scene.material.shear_modulus, scene.material.bulk_modulus, 1.0);
   for (double s : {0.8, 0.5, 0.2}) {
@@ -73,4 +82,71 @@ TEST(SphStableStep, CompressedStateScalesTheStepByTheStretch)
     // 1e-9: F is exact to ~1e-13 at every particle; the ratio is then rounding.
     EXPECT_NEAR(solid.current_stable_dt() / dt1, s * std::sqrt(M1 / M), 1e-9) << "stretch " << s;
   }
+}
+
+TEST(SphStableStep, OperatorWeightsAreOneInTheBulk)
+{
+  // A 0.6 m cube at 0.05 m (13^3 particles, h / dx = 1.3): the centre particle and every
+  // neighbour c of its row have full supports (6 dx from each face; the row of c reaches 2.6 dx),
+  // so its Gershgorin row bound is the lattice's: w = 1 to the single-precision rounding of the
+  // stored kernel factors (6e-8 relative, corrected_gradient.h).
+  std::string toml = test_support::elastic_box_toml(3, 0.05);
+  toml.replace(toml.find("size = [0.2, 1.0, 0.2]"), 22, "size = [0.6, 0.6, 0.6]");
+  const Scene scene = test_support::scene_from_toml(toml);
+  const NodeSet<3> nodes = build_node_set<3>(scene);
+  ASSERT_EQ(nodes.size(), 13u * 13u * 13u);
+  const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
+  const sph::TotalLagrangianSolid<3, materials::NeoHookean> solid(scene, nodes, law);
+  const auto& w = solid.operator_weights();
+  Eigen::Vector3d lo = nodes.X[0];
+  for (const auto& X : nodes.X) lo = lo.cwiseMin(X);
+  std::size_t centre = 0;
+  for (std::size_t a = 0; a < nodes.size(); ++a)
+    if ((nodes.X[a] - lo - Eigen::Vector3d::Constant(0.3)).norm() < 1e-9) centre = a;
+  EXPECT_NEAR(w[centre], 1.0, 1e-6);
+  EXPECT_GT(*std::max_element(w.begin(), w.end()), 1.2);  // truncated supports: stiffer rows
+}
+
+TEST(SphStableStep, OperatorWeightsBoundTheScalarOperatorsLargestEigenvalue)
+{
+  // Gershgorin (the theorem the weights rest on, sph/stable_step.h): the largest eigenvalue of the
+  // scalar operator H = V^-1 G^T V G, G the corrected-gradient operator of the reference rows
+  // ((G u)_c = sum_b u_b g_b(X_c), self term included), is at most max_a R_a = R_bulk max_a w_a.
+  // H built densely for a 7^3 cube (0.3 m at 0.05 m) and solved by Eigen, independently of the
+  // weights' row pass; R_bulk = (rho_lattice h / (dx ratio))^2 from the lattice row.
+  std::string toml = test_support::elastic_box_toml(3, 0.05);
+  toml.replace(toml.find("size = [0.2, 1.0, 0.2]"), 22, "size = [0.3, 0.3, 0.3]");
+  const Scene scene = test_support::scene_from_toml(toml);
+  const NodeSet<3> nodes = build_node_set<3>(scene);
+  const std::size_t n = nodes.size();
+  ASSERT_EQ(n, 343u);
+  const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
+  const sph::TotalLagrangianSolid<3, materials::NeoHookean> solid(scene, nodes, law);
+  const double ratio = scene.sph.smoothing_ratio, h = ratio * nodes.mean_edge_length;
+  const sph::Kernel<3> kernel(sph::KernelType::wendland_c2, h);
+  const auto grad = sph::compute_reference_gradients<3>(nodes.X, nodes.volume, kernel, true);
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(3 * n, n);  // rows 3c..3c+2: g_b(X_c) in column b
+  for (std::size_t c = 0; c < n; ++c)
+    for (std::int64_t k = grad.rows.offset[c]; k < grad.rows.offset[c + 1]; ++k)
+      G.block<3, 1>(3 * c, grad.rows.index[k]) = grad.gradient(c, k, nodes.X);
+  Eigen::VectorXd V(n), V3(3 * n);
+  for (std::size_t a = 0; a < n; ++a) V[a] = nodes.volume[a];
+  for (std::size_t a = 0; a < 3 * n; ++a) V3[a] = nodes.volume[a / 3];
+  // Symmetric form V^-1/2 (G^T V G) V^-1/2: the same eigenvalues as H.
+  const Eigen::MatrixXd K = G.transpose() * V3.asDiagonal() * G;
+  const Eigen::VectorXd s = V.cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd S = s.asDiagonal() * K * s.asDiagonal();
+  const double lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(S, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+  const double rho_bulk = sph::lattice_row_norm<3>(sph::KernelType::wendland_c2, ratio) * ratio / h;
+  const auto& w = solid.operator_weights();
+  const double bound = rho_bulk * rho_bulk * *std::max_element(w.begin(), w.end());
+  EXPECT_LE(lambda, bound * (1.0 + 1e-9));
+  // The rule's own estimate, the bulk dispersion limit (2 / (beta h0))^2 times max_a w_a (the
+  // normalised bound), is not a bound for a finite body (measured: 0.91 of this cube's lambda_max,
+  // so alpha = 1 would run it at omega dt = 2.09); the default alpha must keep omega dt < 2 here:
+  // omega dt = 2 alpha sqrt(lambda / rule) (1.67 measured).
+  const double rule = std::pow(2.0 / (solid.step_factor() * h), 2) * *std::max_element(w.begin(), w.end());
+  EXPECT_LT(2.0 * sph::kSphCourant * std::sqrt(lambda / rule), 2.0);
+  std::cout << "[ info     ] lambda_max " << lambda << ", Gershgorin bound " << bound << " (ratio " << bound / lambda
+            << "), the rule's estimate " << rule << " (ratio " << rule / lambda << ")\n";
 }
