@@ -38,7 +38,7 @@ CONFIGS = {
     "sph_cylinder_0.04": ("sph", CYLINDER, ["discretisation.spacing=0.04"], [0.8, 0.9, 1.0]),
     "fem_cylinder_0.08": ("fem", CYLINDER, [], [0.5, 0.8]),
     "sph_elastic_bar_R2.5": ("sph", ELASTIC_BAR, ["discretisation.spacing=0.00128"], [0.5, 0.8, 1.0, 1.2, 1.4]),
-    "sph_elastic_bar_R5": ("sph", ELASTIC_BAR, [], [0.8, 1.2]),
+    "sph_elastic_bar_R5": ("sph", ELASTIC_BAR, [], [0.8, 0.9, 1.0, 1.1, 1.2]),
 }
 QUICK = ["sph_taylor_bar_R2.5", "fem_taylor_bar_R2.5", "sph_cylinder_0.08", "fem_cylinder_0.08"]
 METRICS = ["final_length_m", "impact_radius_m"]
