@@ -4,6 +4,7 @@
 // forms on a regular box.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "cases/initial_conditions.h"
@@ -38,8 +39,8 @@ void same_initial_state(const Scene& scene)
 /// The stable steps at F = I for the elastic box of test_scenes.h: on a regular lattice of cubes
 /// (squares) of edge 0.05 m (0.2 m / 4 = 1 m / 20), the FE element length v_e / A_max (area over the
 /// longest edge in 2-D) is the edge, so dt = alpha 0.05 / c; the SPH step is alpha beta h0 / c with
-/// h0 = 1.3 x 0.05 m and beta the corrected operator's dispersion factor (sph/stable_step.h,
-/// tests/unit/test_stable_step.cpp). c = sqrt((kappa + 4 mu / 3) / rho) is the dilatational wave speed
+/// h0 = 1.3 x 0.05 m, beta the corrected operator's dispersion factor and w the largest per-particle
+/// operator weight (sph/stable_step.h, tests/unit/test_stable_step.cpp). c = sqrt((kappa + 4 mu / 3) / rho) is the dilatational wave speed
 /// of the neo-Hookean law linearised about F = I (kappa = 1.67 MPa, mu = 0.3571 MPa, rho = 1100
 /// kg/m^3: c = 44.17 m/s), in 2-D (plane strain) as in 3-D. alpha = 0.3: the box's time.courant.
 template <int dim>
@@ -57,7 +58,9 @@ void eq13_time_step_on_a_regular_box()
   const double fe = alpha * spacing / c;
   EXPECT_NEAR(fem_solid.time_step(), fe, 1e-12 * fe) << dim << "-D";
   const double beta = sph::operator_step_factor<dim>(sph::KernelType::wendland_c2, 1.3);
-  const double sph_dt = alpha * beta * 1.3 * spacing / c;
+  // The stiffest row's operator weight (sph/stable_step.h: Gershgorin, 1 in the bulk) scales c.
+  const auto& w = sph_solid.operator_weights();
+  const double sph_dt = alpha * beta * 1.3 * spacing / (c * std::sqrt(*std::max_element(w.begin(), w.end())));
   EXPECT_NEAR(sph_solid.time_step(), sph_dt, 1e-12 * sph_dt) << dim << "-D";
   for (const double got : {sph_solid.wave_speed(), fem_solid.wave_speed()}) EXPECT_NEAR(got, c, 1e-14 * c) << dim << "-D";
   EXPECT_NEAR(c, 44.17, 0.005);  // the number in the comment above: sqrt(2.1461e6 / 1100), to its 4 digits
