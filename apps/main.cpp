@@ -5,6 +5,8 @@
 
 #include "apps/commands.h"
 #include "apps/fem_plugin.h"
+#include "apps/install_paths.h"
+#include "compare/compare_runs.h"
 #include "cases/case_reader.h"
 #include "cases/run_control.h"
 
@@ -24,6 +26,11 @@ int main(int argc, char** argv)
   app::add_validate_command(app);
   app::add_report_command(app);
   app::add_score_command(app);
+  try {  // find_tolerances' fallback: this executable's shipped cases, never a source tree it was built from
+    compare::set_shipped_cases_dir((app::data_dir() / "cases").string());
+  } catch (const std::exception&) {
+    compare::set_shipped_cases_dir("");
+  }
   try {
     app.parse(argc, argv);
     if (debug_mapped) app::print_mapped_libraries();

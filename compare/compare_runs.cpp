@@ -69,6 +69,18 @@ std::vector<double> default_times(double t_end) { return {t_end / 3.0, 2.0 * t_e
 
 std::string time_key(double t) { return fmt::format("{:.6g}", t); }
 
+namespace {
+std::string& shipped_cases_dir()
+{
+#ifdef SPHFEM_SOURCE_DIR
+  static std::string dir = std::string(SPHFEM_SOURCE_DIR) + "/cases";
+#else
+  static std::string dir;
+#endif
+  return dir;
+}
+}  // namespace
+
 std::string resolved_from(const std::string& run_dir)
 {
   std::ifstream is(run_dir + "/case.resolved.toml");
@@ -87,16 +99,16 @@ std::string find_tolerances(const std::string& run_dir)
     const fs::path cand = fs::path(file).parent_path() / "tolerances.toml";
     if (fs::exists(cand)) return cand.string();
   }
-#ifdef SPHFEM_SOURCE_DIR
-  try {
-    const RunCase rc = read_run_case(run_dir);
-    const fs::path cand = fs::path(SPHFEM_SOURCE_DIR) / "cases" / rc.name / "tolerances.toml";
-    if (fs::exists(cand)) return cand.string();
-  } catch (const CompareError&) {
-  }
-#endif
+  if (!shipped_cases_dir().empty()) try {
+      const RunCase rc = read_run_case(run_dir);
+      const fs::path cand = fs::path(shipped_cases_dir()) / rc.name / "tolerances.toml";
+      if (fs::exists(cand)) return cand.string();
+    } catch (const CompareError&) {
+    }
   return "";
 }
+
+void set_shipped_cases_dir(const std::string& dir) { shipped_cases_dir() = dir; }
 
 namespace {
 

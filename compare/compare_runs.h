@@ -39,8 +39,14 @@ nlohmann::json compare_runs(const CompareOptions& options);
 std::string resolved_from(const std::string& run_dir);
 
 /// The case's tolerances.toml: next to the case file named in DIR/case.resolved.toml, else
-/// cases/<case name>/tolerances.toml of the source tree; "" when there is none.
+/// <shipped cases dir>/<case name>/tolerances.toml; "" when there is none.
 std::string find_tolerances(const std::string& run_dir);
+
+/// The shipped cases find_tolerances falls back to. The sphfem executable sets its data
+/// directory's cases/ (apps/install_paths.h: an install's <prefix>/share/sphfem/cases, so that an
+/// install never looks into the source tree it was built from; "" when that cannot be resolved);
+/// programs that set nothing (the test executables) use the source tree's cases/.
+void set_shipped_cases_dir(const std::string& dir);
 
 /// "0.5" style key suffix for a time [s] in scalar names: "centreline.max_rel@0.5".
 std::string time_key(double t);
