@@ -1,6 +1,7 @@
 #include "compare/history_table.h"
 
 #include <algorithm>
+#include <charconv>
 #include <fstream>
 #include <sstream>
 
@@ -18,6 +19,25 @@ std::vector<std::string> split(const std::string& line)
   std::stringstream ss(line);
   for (std::string cell; std::getline(ss, cell, ',');) out.push_back(cell);
   return out;
+}
+
+/// One cell as a number: the whole cell (blanks around it allowed) in the form std::from_chars
+/// reads ("1.5e-3", "-2", and "nan", "inf", "-inf" as HistoryWriter writes them for columns a
+/// solver leaves undefined, docs/outputs.md). std::stod, used before, read "1.5x" as 1.5 and
+/// threw std::out_of_range on "1e999" (tests/unit/test_readers_fuzzed.cpp).
+bool parse_cell(const std::string& cell, double& value)
+{
+  const char* first = cell.data();
+  const char* last = first + cell.size();
+  while (first < last && (*first == ' ' || *first == '\t')) ++first;
+  while (last > first && (last[-1] == ' ' || last[-1] == '\t')) --last;
+  if (first < last && *first == '+') {  // from_chars takes no '+'; "+-1" and "++1" stay errors
+    ++first;
+    if (first < last && (*first == '+' || *first == '-')) return false;
+  }
+  if (first == last) return false;
+  const auto [end, err] = std::from_chars(first, last, value);
+  return err == std::errc() && end == last;
 }
 }  // namespace
 
@@ -45,20 +65,19 @@ HistoryTable read_history(const std::string& path)
   bool header = false;
   while ((header = static_cast<bool>(std::getline(is, line))) && !line.empty() && line[0] == '#') ++n;
   if (!header) throw CompareError(fmt::format("{}: empty file", path));
+  if (!line.empty() && line.back() == '\r') line.pop_back();
   t.columns = split(line);
   for (++n; std::getline(is, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();  // a CRLF file
     if (line.empty()) continue;
     const auto cells = split(line);
     if (cells.size() != t.columns.size())
       throw CompareError(fmt::format("{}:{}: {} values for {} columns", path, n, cells.size(), t.columns.size()));
     std::vector<double> row(cells.size());
-    for (std::size_t c = 0; c < cells.size(); ++c) {
-      try {
-        row[c] = std::stod(cells[c]);
-      } catch (const std::exception&) {
-        throw CompareError(fmt::format("{}:{}: column '{}': '{}' is not a number", path, n, t.columns[c], cells[c]));
-      }
-    }
+    for (std::size_t c = 0; c < cells.size(); ++c)
+      if (!parse_cell(cells[c], row[c]))
+        throw CompareError(fmt::format("{}:{}: column {} '{}': '{}' is not a number", path, n, c + 1, t.columns[c],
+                                       cells[c]));
     t.rows.push_back(std::move(row));
   }
   return t;

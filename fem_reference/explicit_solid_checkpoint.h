@@ -6,21 +6,15 @@
 #pragma once
 
 #include "fem_reference/explicit_solid.h"
-#include "io/checkpoint.h"
+#include "io/run_checkpoint.h"
 
 namespace sphfem::fem {
 
 template <int dim, class Law>
 void ExplicitSolid<dim, Law>::checkpoint(io::StateArchive& ar)
 {
-  ar.sized_field("fem.x", x);
-  ar.sized_field("fem.v", v);
-  ar.sized_field("fem.acc", acc);
+  io::archive_solid_motion<Law::has_history>(ar, "fem", x, v, acc, history_, history_new_);
   ar.sized_field("fem.f_int", f_int);
-  if constexpr (Law::has_history) {
-    ar.sized_field("fem.history", history_);
-    ar.sized_field("fem.history_new", history_new_);
-  }
   ar.field("fem.strain_energy", strain_energy_);
   ar.field("fem.plastic_dissipation", plastic_dissipation_);
   ar.field("fem.wall_projections", wall_projections_);

@@ -626,11 +626,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
 
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
   const io::RunCheckpoints checkpoints(
-      opt, scene_, "fem", sched,
-      [&](io::StateArchive& ar) {
-        checkpoint(ar);
-        rec.checkpoint(ar);
-      },
+      opt, scene_, "fem", sched, io::solver_and_recorder(*this, rec),
       [&] {
         internal_forces(false);
         check_state(0, 0.0);
@@ -684,16 +680,11 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& opt)
   j["plastic_dissipation_J"] = plastic_dissipation_;
   j["geometry_storage_bytes"] = geom_.bytes();
   j["dealii_version"] = dealii_version();
-  j["peak_rss_bytes"] = io::peak_rss_bytes();
-  j["machine"] = io::machine_description();
-  io::update_summary(opt.out_dir, "fem", j);
-  if (!opt.quiet)
-    fmt::print("fem: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/element-step "
-               "({:.1f} CPU ns/element-step over {} threads), energy error {:.3e}, {}\n",
-               loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(nc),
-               j["cpu_ns_per_element_step"].get<double>(), omp_get_max_threads(), rec.energy_error(),
-               rec.momentum_report());
-  if (loop.status == "unstable") throw InstabilityError(loop.message);
+  io::finish_run(opt, "fem", j, loop, wall,
+                 fmt::format("{:.1f} ns/element-step ({:.1f} CPU ns/element-step over {} threads), energy error "
+                             "{:.3e}, {}",
+                             loop.ns_per(nc), loop.cpu_ns_per(nc), omp_get_max_threads(), rec.energy_error(),
+                             rec.momentum_report()));
   return j;
 }
 

@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 
 #include "io/build_info.h"
+#include "io/run_info.h"
+#include "io/solid_recorder.h"
 
 namespace sphfem::io {
 
@@ -81,6 +83,18 @@ void archive_loop(StateArchive& ar, LoopPosition& p, StepControllerState& c)
 {
   ar.field("loop.position", p);
   ar.field("loop.controller", c);
+}
+
+void finish_run(const RunOptions& opt, const std::string& solver, nlohmann::json& j, const LoopResult& loop,
+                double wall_s, const std::string& details)
+{
+  j["peak_rss_bytes"] = peak_rss_bytes();
+  j["machine"] = machine_description();
+  update_summary(opt.out_dir, solver, j);
+  if (!opt.quiet)
+    fmt::print("{}: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {}\n", solver, loop.status,
+               wall_s, j["setup_s"].get<double>(), loop.step_s, loop.output_s, details);
+  if (loop.status == "unstable") throw InstabilityError(loop.message);
 }
 
 }  // namespace sphfem::io

@@ -1,7 +1,8 @@
 // Checkpoints of a solver run (issue 15 item 4): the sections every solver's checkpoint shares
 // (meta, loop position, step controller) around the solver's and its recorder's own state, and the
 // checks `sphfem run --restart` makes before it continues (build, case, solver). Format in
-// io/checkpoint.h and docs/outputs.md.
+// io/checkpoint.h and docs/outputs.md. Also the other pieces the three solvers' run() (SPH solid,
+// FE, fluid) share around their loop: the state they save, and the end of the run (finish_run).
 #pragma once
 
 #include <string>
@@ -29,6 +30,42 @@ void check_checkpoint_case(const CheckpointReader& ck, const nlohmann::json& met
 std::string resolved_text(const Scene& scene);
 /// Loop position and step controller (both directions).
 void archive_loop(StateArchive& ar, LoopPosition& p, StepControllerState& c);
+
+/// The state of a run: the solver's, then its recorder's checkpoint() (the `state` of RunCheckpoints
+/// in every solver).
+template <class Solver, class Recorder>
+auto solver_and_recorder(Solver& solver, Recorder& recorder)
+{
+  return [&solver, &recorder](StateArchive& ar) {
+    solver.checkpoint(ar);
+    recorder.checkpoint(ar);
+  };
+}
+
+/// What both explicit solid solvers (sph/total_lagrangian_checkpoint.cpp,
+/// fem_reference/explicit_solid_checkpoint.h) carry from step to step in the same form, as sections
+/// "<prefix>.x", ".v", ".acc" (the first half kick uses the previous step's acceleration) and, for a
+/// law with history, ".history" and ".history_new" (a pass writes the updated buffer from the
+/// committed one, and both are restored).
+template <bool has_history, class Points, class History>
+void archive_solid_motion(StateArchive& ar, const std::string& prefix, Points& x, Points& v, Points& acc,
+                          History& history, History& history_new)
+{
+  ar.sized_field(prefix + ".x", x);
+  ar.sized_field(prefix + ".v", v);
+  ar.sized_field(prefix + ".acc", acc);
+  if constexpr (has_history) {
+    ar.sized_field(prefix + ".history", history);
+    ar.sized_field(prefix + ".history_new", history_new);
+  }
+}
+
+/// The end of every solver's run(): adds peak_rss_bytes and machine to the solver's summary entry
+/// `j`, merges it under `solver` into out_dir/summary.json, prints "<solver>: <status> in W s (set-up S
+/// s, steps T s, output O s), <details>" unless --quiet, then throws InstabilityError (exit 3) when the
+/// loop stopped unstable: the summary of an unstable run is written first.
+void finish_run(const RunOptions& opt, const std::string& solver, nlohmann::json& j, const LoopResult& loop,
+                double wall_s, const std::string& details);
 
 /// Writes out_dir/<solver>/checkpoint/state.bin: meta, loop, then `state(ar)` (solver, recorder).
 template <class StateFn>

@@ -220,19 +220,32 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame, bool last_
   series_.write(s.time, f);
 }
 
+Eigen::Vector3d support_reaction_impulse(const Eigen::Vector3d& p, const Eigen::Vector3d& p0, double mass,
+                                         double time, const std::array<double, 3>& gravity)
+{
+  return p - p0 - mass * time * Eigen::Vector3d(gravity.data());
+}
+
+std::string momentum_report(const std::string& supports, const Eigen::Vector3d& impulse,
+                            const std::string& free_report)
+{
+  if (supports.empty()) return free_report;
+  return fmt::format("support reaction impulse |p(t) - p(0) - M g t| = {:.3e} N s ({}; momentum is not conserved)",
+                     impulse.norm(), supports);
+}
+
 template <int dim>
 Eigen::Vector3d SolidRecorder<dim>::support_reaction_impulse() const
 {
-  return p_last_ - p0_ - total_mass_ * last_time_ * Eigen::Vector3d(scene_.gravity.data());
+  return io::support_reaction_impulse(p_last_, p0_, total_mass_, last_time_, scene_.gravity);
 }
 
 template <int dim>
 std::string SolidRecorder<dim>::momentum_report() const
 {
-  if (!supported())
-    return fmt::format("momentum drift {:.3e}, angular momentum drift {:.3e}", momentum_drift_, angular_drift_);
-  return fmt::format("support reaction impulse |p(t) - p(0) - M g t| = {:.3e} N s ({}; momentum is not conserved)",
-                     support_reaction_impulse().norm(), supports_);
+  return io::momentum_report(
+      supports_, support_reaction_impulse(),
+      fmt::format("momentum drift {:.3e}, angular momentum drift {:.3e}", momentum_drift_, angular_drift_));
 }
 
 template <int dim>

@@ -34,6 +34,7 @@
 // against phi to every row (mms_* columns) and, at the last row, a "manufactured" block to the summary.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -148,6 +149,17 @@ class SolidRecorder {
   double last_time_ = 0.0;
   mms::Errors mms_errors_;  ///< at the last row (manufactured runs)
 };
+
+/// p - p0 - M g t [N s]: the impulse of the supports' reactions on a body of mass M whose momentum went
+/// from p0 to p in time t under gravity g (the header; also the fluid's walls, sph/fluid/fluid_output.h).
+Eigen::Vector3d support_reaction_impulse(const Eigen::Vector3d& p, const Eigen::Vector3d& p0, double mass,
+                                         double time, const std::array<double, 3>& gravity);
+/// The run summary's momentum figure, shared by the solid and the fluid recorders: `free_report` (the
+/// drifts) for a body without supports; for one held by `supports` (non-empty: "fixed nodes base", "the
+/// tank walls", ...) "support reaction impulse |p(t) - p(0) - M g t| = 1.23e+02 N s (<supports>;
+/// momentum is not conserved)", which is not an error (issue 15 item 6).
+std::string momentum_report(const std::string& supports, const Eigen::Vector3d& impulse,
+                            const std::string& free_report);
 
 /// Merges `entry` under key `solver` into out_dir/summary.json (atomic read-modify-write), with the
 /// key `build` (io/build_info.h) added when the entry has none.

@@ -460,11 +460,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
 
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
   const io::RunCheckpoints checkpoints(
-      opt, scene_, "sph", sched,
-      [&](io::StateArchive& ar) {
-        checkpoint(ar);
-        rec.checkpoint(ar);
-      },
+      opt, scene_, "sph", sched, io::solver_and_recorder(*this, rec),
       [&] {
         deformation_and_stress(false);
         check_state(0, 0.0);
@@ -517,15 +513,9 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& opt)
     j["manufactured"]["stress_points"] = "free particles, weights V_a";
   }
   j["gradient_storage_bytes"] = grad_.bytes();
-  j["peak_rss_bytes"] = io::peak_rss_bytes();
-  j["machine"] = io::machine_description();
-  io::update_summary(opt.out_dir, "sph", j);
-  if (!opt.quiet)
-    fmt::print("sph: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/particle-step, "
-               "energy error {:.3e}, {}\n",
-               loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
-               rec.energy_error(), rec.momentum_report());
-  if (loop.status == "unstable") throw InstabilityError(loop.message);
+  io::finish_run(opt, "sph", j, loop, wall,
+                 fmt::format("{:.1f} ns/particle-step, energy error {:.3e}, {}", loop.ns_per(n), rec.energy_error(),
+                             rec.momentum_report()));
   return j;
 }
 

@@ -3,7 +3,7 @@
 // F and P, Q (output and the next gather), the J2 history (both buffers: the pass writes the
 // updated one from the committed one), the accumulated plastic dissipation, the time and the
 // particle flagged by the last pass. Everything else is rebuilt from the case by the constructor.
-#include "io/checkpoint.h"
+#include "io/run_checkpoint.h"
 #include "sph/total_lagrangian.h"
 
 namespace sphfem::sph {
@@ -11,16 +11,10 @@ namespace sphfem::sph {
 template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::checkpoint(io::StateArchive& ar)
 {
-  ar.sized_field("sph.x", x);
-  ar.sized_field("sph.v", v);
-  ar.sized_field("sph.acc", acc);
+  io::archive_solid_motion<Law::has_history>(ar, "sph", x, v, acc, history_, history_new_);
   ar.sized_field("sph.F", F);
   ar.sized_field("sph.P", P);
   ar.sized_field("sph.Q", Q);
-  if constexpr (Law::has_history) {
-    ar.sized_field("sph.history", history_);
-    ar.sized_field("sph.history_new", history_new_);
-  }
   ar.field("sph.plastic_dissipation", plastic_dissipation_);
   ar.field("sph.time", time_);
   ar.field("sph.bad_particle", bad_particle_);

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "io/atomic_file.h"
+#include "io/solid_recorder.h"
 #include "sph/fluid/fluid_analysis.h"
 
 namespace sphfem::sph::fluid {
@@ -45,6 +46,25 @@ FluidRecorder<dim>::FluidRecorder(const std::string& out_dir, const FluidSolver<
       analysis_(solver.scene().fluid.analysis)
 {
   io::make_directories(dir_);
+  const auto& f = solver.scene().fluid;
+  if (solver.size() > solver.n_fluid()) supports_ = f.cylinder ? "the walls and the cylinder" : "the walls";
+  if (f.damping_rate > 0.0 && f.damping_until > 0.0)
+    supports_ += supports_.empty() ? "the settling damping" : " and the settling damping";
+}
+
+template <int dim>
+Eigen::Vector3d FluidRecorder<dim>::support_reaction_impulse() const
+{
+  double M = 0.0;
+  for (std::size_t a = 0; a < s_.n_fluid(); ++a) M += s_.mass[a];
+  return io::support_reaction_impulse(s_.momentum(), p0_, M, s_.time(), s_.scene().gravity);
+}
+
+template <int dim>
+std::string FluidRecorder<dim>::momentum_report() const
+{
+  return io::momentum_report(supports_, support_reaction_impulse(),
+                             fmt::format("momentum drift {:.3e}", momentum_drift_));
 }
 
 template <int dim>
@@ -186,6 +206,11 @@ nlohmann::json FluidRecorder<dim>::summary_fields() const
   j["end_time_s"] = s.time();
   j["spacing_m"] = s.spacing();
   j["momentum_drift_rel"] = momentum_drift_;
+  if (!supports_.empty()) {
+    const Eigen::Vector3d J = support_reaction_impulse();
+    j["support_reaction_impulse_N_s"] = {J[0], J[1], J[2]};
+    j["supports"] = supports_;
+  }
   j["energy_error_rel"] = energy_error_;
   j["initial_energy_J"] = e0_;
   j["final_energy_J"] = last_energy_;

@@ -12,7 +12,9 @@
 //   DIR/sph/snapshots/positions_NN.csv   fluid particle positions at analysis.snapshots times (dam breaks).
 //   DIR/summary.json "sph"     see summary_fields().
 // Conservation diagnostics as for solids: momentum_drift_rel = max_t |p(t) - p(0)| / sum_a m_a |v_a(0)|,
-// energy_error_rel = max_t |E(t) - E(0)| / max(|E(0)|, max_t K(t), max_t |P_g(t) - P_g(0)|).
+// support_reaction_impulse_N_s = p(t_end) - p(0) - M g t_end of the fluid (mass M) when it has walls or
+// settling damping (io/solid_recorder.h: their impulse; momentum is not conserved there, and the run
+// summary prints this instead of the drift), energy_error_rel = max_t |E(t) - E(0)| / max(|E(0)|, max_t K(t), max_t |P_g(t) - P_g(0)|).
 #pragma once
 
 #include <string>
@@ -42,6 +44,11 @@ class FluidRecorder {
   void checkpoint(io::StateArchive& ar);
 
   double momentum_drift() const { return momentum_drift_; }
+  /// p(t) - p(0) - M g t of the fluid now [N s] (the walls' and the damping's impulse).
+  Eigen::Vector3d support_reaction_impulse() const;
+  /// The run summary's momentum figure (io::momentum_report): the drift without walls (periodic
+  /// boxes), else the support reaction impulse naming the walls.
+  std::string momentum_report() const;
   double energy_error() const { return energy_error_; }
   double initial_energy() const { return e0_; }
   double last_total_energy() const { return last_energy_; }
@@ -57,6 +64,7 @@ class FluidRecorder {
   io::HistoryWriter history_;
   io::VtuSeries series_;
   std::string analysis_;
+  std::string supports_;  ///< "the walls (boundary particles)", ...; empty without walls or damping
   bool first_ = true;
   Eigen::Vector3d p0_ = Eigen::Vector3d::Zero();
   double p_scale_ = 1.0, e0_ = 0.0, g0_ = 0.0, k_max_ = 0.0, g_dev_max_ = 0.0, max_dev_ = 0.0;

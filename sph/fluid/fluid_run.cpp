@@ -59,11 +59,7 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
   const std::size_t builds0 = list_.builds();  // the constructor's: the same on a restart
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
   const io::RunCheckpoints checkpoints(
-      opt, scene_, "sph", sched,
-      [&](io::StateArchive& ar) {
-        checkpoint(ar);
-        rec.checkpoint(ar);
-      },
+      opt, scene_, "sph", sched, io::solver_and_recorder(*this, rec),
       [&] {
         rec.record(true);
         if (snapshot_due(0)) rec.snapshot();
@@ -106,17 +102,11 @@ nlohmann::json FluidSolver<dim>::run(const RunOptions& opt)
   j["kernel"] = scene_.sph.kernel;
   j["passes"] = passes_;
   j["bytes_per_particle"] = bytes_per_particle();
-  j["peak_rss_bytes"] = io::peak_rss_bytes();
-  j["machine"] = io::machine_description();
-  io::update_summary(opt.out_dir, "sph", j);
-  if (!opt.quiet)
-    fmt::print("sph: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/particle-step "
-               "({:.1f} ns CPU), {} list builds, energy error {:.3e}, momentum drift {:.3e}, {} particles outside the "
-               "tank\n",
-               loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(n),
-               j["cpu_ns_per_particle_step"].get<double>(),
-               list_.builds() - builds0, rec.energy_error(), rec.momentum_drift(), rec.max_outside());
-  if (loop.status == "unstable") throw InstabilityError(loop.message);
+  io::finish_run(opt, "sph", j, loop, wall,
+                 fmt::format("{:.1f} ns/particle-step ({:.1f} ns CPU), {} list builds, energy error {:.3e}, {}, {} "
+                             "particles outside the tank",
+                             loop.ns_per(n), loop.cpu_ns_per(n), list_.builds() - builds0, rec.energy_error(),
+                             rec.momentum_report(), rec.max_outside()));
   return j;
 }
 

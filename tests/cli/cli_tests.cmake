@@ -172,6 +172,15 @@ sphfem_cli_test(summary_support_reaction_impulse 0
                 run ${OC} --max-steps 20 --out summary_supported)
 sphfem_cli_test(summary_free_body_drift 0 "sph: completed.*momentum drift [0-9.e+-]+, angular momentum drift"
                 run ${OC} --max-steps 20 "--set" "boundary.fixed=[]" --out summary_free)
+# The same for a fluid: a tank's walls hold it (io::momentum_report, shared with the solids); the
+# periodic Taylor-Green box has none and prints the drift.
+if(SPHFEM_WITH_FLUIDS)
+  sphfem_cli_test(summary_fluid_wall_reaction_impulse 0
+                  "sph: completed.*support reaction impulse \\|p\\(t\\) - p\\(0\\) - M g t\\| = [0-9.e+-]+ N s \\(the walls; momentum is not conserved\\), 0 particles outside"
+                  run ${FLUIDS}/dam_break_2d/case.toml --max-steps 20 --out summary_fluid_walls)
+  sphfem_cli_test(summary_fluid_periodic_drift 0 "sph: completed.*energy error [0-9.e+-]+, momentum drift [0-9.e+-]+, 0 particles outside"
+                  run ${FLUIDS}/taylor_green/case.toml --max-steps 20 --out summary_fluid_periodic)
+endif()
 # Checkpoint and restart (issue 15 item 4; tests/regression/test_checkpoint_restart.cpp runs them):
 # the case key is described, a restart without a checkpoint or a run without a case is bad input.
 sphfem_cli_test(describe_checkpoint_key 0 "output\\.checkpoint_interval +0 +s +simulated time between checkpoints"
