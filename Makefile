@@ -31,14 +31,20 @@ test-heavy: build
 # Sanitizer builds (docs/DEVELOPING.md "Sanitizers, race checker, fuzzing"), each in its own tree.
 # test-asan: ASan + UBSan (any report fails the test), deal.II included, the unit and verification
 # labels at one thread. test-race: ThreadSanitizer + libomp's Archer (Clang, libomp, no deal.II: it
-# links libgomp), the same labels at OMP_NUM_THREADS=2 so that every parallel loop runs on two
-# threads. fuzz: each libFuzzer harness of tests/fuzz for FUZZ_SECONDS on its committed corpus.
+# links libgomp) at OMP_NUM_THREADS=2 so that every parallel loop runs on two threads, on the unit
+# label (every case's solver loops through the CLI smoke runs) plus RACE_TESTS, the verification
+# tests that run the parallel loops the unit label does not (updated Lagrangian, hourglass control);
+# the whole verification label is `make test-race RACE_LABELS='^(unit|verification)$$' RACE_TESTS=`
+# (TSan runs ~10x slower: it would not fit .ci/run's 70 minutes, docs/DEVELOPING.md).
+# fuzz: each libFuzzer harness of tests/fuzz for FUZZ_SECONDS on its committed corpus.
 ASAN_BUILD ?= build-asan
 RACE_BUILD ?= build-race
 FUZZ_BUILD ?= build-fuzz
 CLANGXX    ?= clang++-14
 ARCHER     ?= /usr/lib/llvm-14/lib/libarcher.so
 SAN_LABELS ?= ^(unit|verification)$$
+RACE_LABELS ?= ^unit$$
+RACE_TESTS ?= ^(StabilityTension\.UpdatedLagrangianStaysAffineInCompression|StabilityHourglass\.ControlConservesMomentum)$$
 FUZZ_SECONDS ?= 60
 # Only what the two labels run (not the regression and heavy suites): about a third less to compile.
 SAN_TARGETS ?= sphfem unit_tests verification_tests
@@ -61,7 +67,8 @@ test-race: deps
 	      -DSPHFEM_WITH_DEALII=OFF -DSPHFEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
 	cmake --build $(RACE_BUILD) -j $(JOBS) --target $(SAN_TARGETS)
 	test -f $(ARCHER) || { echo "no $(ARCHER): install libomp-14-dev (scripts/install-deps.sh)"; exit 2; }
-	cd $(RACE_BUILD) && $(RACE_ENV) ctest -L '$(SAN_LABELS)' --output-on-failure -j 1 --timeout 1500
+	cd $(RACE_BUILD) && $(RACE_ENV) ctest -L '$(RACE_LABELS)' --output-on-failure -j 1 --timeout 1500
+	$(if $(RACE_TESTS),cd $(RACE_BUILD) && $(RACE_ENV) ctest -L '^verification$$' -R '$(RACE_TESTS)' --output-on-failure -j 1 --timeout 1500)
 
 fuzz: deps
 	cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CLANGXX) -DSPHFEM_FUZZ=ON \
