@@ -57,9 +57,11 @@ TEST(FemPlugin, CoarseSphRunMapsNoDealII)
 {
   const Result r = coarse_two_step_run("sph");
   ASSERT_EQ(r.code, 0) << r.output;
-  // The diagnostic works: the OpenMP runtime of the SPH solver is listed.
+  // The diagnostic works: the OpenMP runtime of the SPH solver is listed (GCC's libgomp, or LLVM's
+  // libomp in the race-checker build, cmake/Sanitizers.cmake).
   EXPECT_NE(r.output.find("mapped: "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("libgomp"), std::string::npos) << r.output;
+  EXPECT_TRUE(r.output.find("libgomp") != std::string::npos || r.output.find("libomp") != std::string::npos)
+      << r.output;
   EXPECT_EQ(r.output.find("libdeal"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("libsphfem_fem_plugin"), std::string::npos) << r.output;
 }

@@ -4,6 +4,8 @@
 // is within 30 % of the peak resident set of a real run.
 #include <gtest/gtest.h>
 
+#include "common/sanitizer.h"
+
 #include <cstdlib>
 #include <fstream>
 
@@ -70,6 +72,7 @@ TEST(FluidMemoryEstimate, OpenTopAndPeriodicWallsAtOtherSpacings)
 
 TEST(FluidMemoryEstimate, DamBreakCylinderWithin30PercentOfPeakRssAtSpacing002)
 {
+  SPHFEM_SKIP_RSS_UNDER_SANITIZER();
   // 0.02 m: 56k particles, between the two sizes the constants were fitted on.
   const std::string dir = "memory_fluid_dbc";
   const std::string cmd = fmt::format("OMP_NUM_THREADS=1 '{}' run '{}/cases/dam_break_cylinder/case.toml' --out {} "

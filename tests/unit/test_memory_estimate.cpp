@@ -3,6 +3,8 @@
 // run that would not fit is refused naming the spacing, the estimate and what is available.
 #include <gtest/gtest.h>
 
+#include "common/sanitizer.h"
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -108,6 +110,7 @@ TEST(MemoryEstimate, AvailableIsReadFromThisMachine)
 // the model at a size it was not fitted to (0.03 m: 44581 nodes, 30 % of the peak per node).
 TEST(MemoryEstimate, SphSolidWithin30PercentOfPeakRssAtSpacing003)
 {
+  SPHFEM_SKIP_RSS_UNDER_SANITIZER();
   const std::string sets = "--set discretisation.spacing=0.03 --set output.vtu=true";
   const nlohmann::json j = run_two_steps("oscillating_cylinder", "sph", sets);
   const Scene s = shipped("oscillating_cylinder", {"discretisation.spacing=0.03"});
@@ -121,6 +124,7 @@ TEST(MemoryEstimate, SphSolidWithin30PercentOfPeakRssAtSpacing003)
 
 TEST(MemoryEstimate, TaylorBarSphWithin30PercentOfPeakRss)
 {
+  SPHFEM_SKIP_RSS_UNDER_SANITIZER();
   // J2 history and kappa = 1.3 (72.6 neighbours): the per-neighbour term at the shipped settings.
   const nlohmann::json j = run_two_steps("taylor_bar", "sph", "");
   const MemoryEstimate e = estimate_memory(shipped("taylor_bar"), "sph");
@@ -132,6 +136,7 @@ TEST(MemoryEstimate, TaylorBarSphWithin30PercentOfPeakRss)
 #ifdef SPHFEM_HAVE_DEALII
 TEST(MemoryEstimate, FemWithin30PercentOfPeakRssAtSpacing003)
 {
+  SPHFEM_SKIP_RSS_UNDER_SANITIZER();
   const nlohmann::json j = run_two_steps("oscillating_cylinder", "fem", "--set discretisation.spacing=0.03");
   const MemoryEstimate e = estimate_memory(shipped("oscillating_cylinder", {"discretisation.spacing=0.03"}), "fem");
   const double peak = j["peak_rss_bytes"].get<double>();
