@@ -658,11 +658,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
 
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
   const io::RunCheckpoints checkpoints(
-      opt, scene_, "fem", sched,
-      [&](io::StateArchive& ar) {
-        checkpoint(ar);
-        rec.checkpoint(ar);
-      },
+      opt, scene_, "fem", sched, io::solver_and_recorder(*this, rec),
       [&] {
         internal_forces(false);
         check_state(0, 0.0);
@@ -732,8 +728,6 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
   j["plastic_dissipation_J"] = dist_ ? parallel::sum(plastic_dissipation_) : plastic_dissipation_;
   j["geometry_storage_bytes"] = geom_.bytes();
   j["dealii_version"] = dealii_version();
-  j["peak_rss_bytes"] = io::peak_rss_bytes();
-  j["machine"] = io::machine_description();
   if (dist_) {
     j["mpi"] = {{"partition", "METIS_PartMeshDual on the node-set cells (parallel/partition.h)"},
                 {"triangulation", "parallel::shared::Triangulation, artificial cells beyond the ghost layer"},
@@ -741,14 +735,16 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
                 {"ghost_bytes_per_step_sum", parallel::sum(static_cast<double>(dist_->ghost_bytes()))},
                 {"cells_computed_max", parallel::max(static_cast<double>(dist_->cells.size()))}};
   }
-  if (rec.writes()) io::update_summary(opt.out_dir, "fem", j);
-  if (!opt.quiet)
-    fmt::print("fem: {} in {:.2f} s (set-up {:.2f} s, steps {:.2f} s, output {:.2f} s), {:.1f} ns/element-step "
-               "({:.1f} CPU ns/element-step over {} threads), energy error {:.3e}, {}\n",
-               loop.status, wall, j["setup_s"].get<double>(), loop.step_s, loop.output_s, loop.ns_per(nc),
-               j["cpu_ns_per_element_step"].get<double>(), omp_get_max_threads(), rec.energy_error(),
-               rec.momentum_report());
-  if (loop.status == "unstable") throw InstabilityError(loop.message);
+  // Rank 0 writes the summary and prints the run line (fem_reference/rank_recorder.h); every rank
+  // reports an unstable run.
+  if (rec.writes())
+    io::finish_run(opt, "fem", j, loop, wall,
+                   fmt::format("{:.1f} ns/element-step ({:.1f} CPU ns/element-step over {} threads), energy error "
+                               "{:.3e}, {}",
+                               loop.ns_per(nc), loop.cpu_ns_per(nc), omp_get_max_threads(), rec.energy_error(),
+                               rec.momentum_report()));
+  else if (loop.status == "unstable")
+    throw InstabilityError(loop.message);
   return j;
 }
 
