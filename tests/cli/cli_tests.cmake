@@ -7,8 +7,9 @@ sphfem_cli_test(misspelt_required_key 2
 sphfem_cli_test(misspelt_optional_key 2 "case\\.toml: unknown key \"sph\\.kernal\"" run ${OC} --set sph.kernal=gauss)
 sphfem_cli_test(negative_modulus 2 "negative_modulus\\.toml: key 'material\\.bulk_modulus': expected a number > 0, found -1"
                 run ${BAD}/negative_modulus.toml)
-sphfem_cli_test(courant_above_one 2 "key 'time\\.courant': expected a number in \\(0, 1\\], found 1\\.5"
-                run ${OC} --set time.courant=1.5)
+# A solid's time.courant reaches 2 (sweeps past the linear limit, docs/method.md); above it is refused.
+sphfem_cli_test(courant_above_range 2 "key 'time\\.courant': expected a number in \\(0, 2\\], found 2\\.5"
+                run ${OC} --set time.courant=2.5)
 sphfem_cli_test(zero_spacing 2 "key 'discretisation\\.spacing': expected a number > 0, found 0"
                 run ${OC} --set discretisation.spacing=0)
 sphfem_cli_test(wrong_type 2 "key 'geometry\\.radius': expected a number > 0, found a string"

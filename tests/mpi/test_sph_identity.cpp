@@ -138,7 +138,27 @@ void identity_on_ranks(const std::string& label, const std::string& case_file, s
     ASSERT_EQ(run_sphfem(0, run_args(case_file, psets, pert), pert + ".log"), 0) << read_text(pert + ".log");
     tol = perturbation_tolerances(ref, pert);
     for (const auto& [k, v] : tol.summary) std::printf("%s: 1-ulp perturbation moves %s by %.3e\n", label.c_str(), k.c_str(), v);
-    // The perturbation must reach the dissipation, or the tolerance would be a vacuous zero.
+    // A 1-ulp perturbation need not reach the dissipation's last bits within a short run (at the
+    // state-based step the first 10 us are 78 steps, and it moved it by 0), so each tolerance is at
+    // least the summation bound of the one sum whose order the partition changes: the dissipation,
+    // a sum over particles each step accumulated over the steps, of terms of one sign. Any two orders
+    // of such a sum differ by at most 2 (n_particles + n_steps) u D (Higham, Accuracy and Stability,
+    // 2nd ed., section 4.2, recursive summation, twice), u = 2^-53; the relative figures divide it by
+    // their scale, the initial energy K(0) (no strain or gravity energy at t = 0); the history
+    // columns add one unit of their 13th printed digit ({:.12e}).
+    const auto s = read_summary(ref, "sph");
+    const double u = std::ldexp(1.0, -53), D = s.at("plastic_dissipation_J").get<double>();
+    const double bound = 2.0 * (s.at("n_nodes").get<double>() + s.at("n_steps").get<double>()) * u * D;
+    const double e0 = s.at("initial_energy_J").get<double>();
+    for (auto& [k, v] : tol.summary)
+      v = std::max(v, (k == "energy_error_rel" || k == "energy_balance_error_rel") ? bound / e0 : bound);
+    const Table t = read_table(ref + "/sph/history.csv");
+    for (auto& [c, v] : tol.column) {
+      double vmax = 0.0;
+      for (const auto& row : t.rows) vmax = std::max(vmax, std::abs(row[t.column(c)]));
+      v = std::max(v, bound + 1e-12 * vmax);
+    }
+    // The bound must be a real, non-zero figure, or the comparison would be a vacuous equality.
     EXPECT_GT(tol.summary.at("plastic_dissipation_J"), 0.0);
   } else {
     for (const auto& k : kDissipationKeys) tol.summary[k] = 0.0;  // elastic: no dissipation, all exact
