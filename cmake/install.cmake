@@ -16,6 +16,7 @@ install(DIRECTORY ${PROJECT_SOURCE_DIR}/reports/ DESTINATION ${SPHFEM_INSTALL_DA
 # What scripts/validate.sh runs (the stability and FE MMS studies need a build tree's test
 # executables and are skipped from an install).
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/validate.sh ${PROJECT_SOURCE_DIR}/scripts/mms_study.py
+                 ${PROJECT_SOURCE_DIR}/scripts/mpi_study.py
                  ${PROJECT_SOURCE_DIR}/scripts/stability.sh
         DESTINATION ${SPHFEM_INSTALL_DATA}/scripts)
 file(GLOB _sphfem_docs ${PROJECT_SOURCE_DIR}/docs/*.md)

@@ -331,6 +331,11 @@ def extra_section(page, outputs, module, function, title):
     for fig_title, png, caption in items:
         page.p(f"<b>{esc(fig_title)}</b>")
         page.figure(png, esc(caption))
+    if module == "performance":  # the MPI identity and scaling tables (issue 14)
+        try:
+            mod.add_mpi_tables(page, outputs, table, esc, fmt)
+        except Exception as e:  # noqa: BLE001 -- report the failure, keep the rest of the page
+            page.not_run(f"reports/performance.py MPI tables failed: {type(e).__name__}: {e}")
     if module == "fluids":  # external codes' fluid result sets (issue 16): reports/external.py
         try:
             import external

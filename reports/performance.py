@@ -188,3 +188,53 @@ def _time_to_solution_figures(outputs_dir, figures_dir):
                    f"them, and reused runs keep the time of the run that made them.")
         items.append((f"Time to solution: {case['case']} (sphfem bench --time-to-solution)", png, caption))
     return items
+
+
+def _load_mpi(outputs_dir, name):
+    try:
+        with open(os.path.join(outputs_dir, "mpi", name)) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def add_mpi_tables(page, outputs_dir, table, esc, fmt):
+    """The MPI identity and scaling tables (issue 14 items 4, 5) from outputs_dir/mpi/{identity,
+    scaling}.json, written by scripts/mpi_study.py (scripts/validate.sh runs it). Tables, not figures:
+    the numbers are the result (a relative difference of 0 means bitwise)."""
+    ident = _load_mpi(outputs_dir, "identity.json")
+    scal = _load_mpi(outputs_dir, "scaling.json")
+    if ident is None and scal is None:
+        page.not_run(f"MPI identity and scaling (no {os.path.join(outputs_dir, 'mpi')}/identity.json: "
+                     "scripts/mpi_study.py)")
+        return
+    for doc, what in ((ident, "identity"), (scal, "scaling")):
+        if doc is not None and "skipped" in doc:
+            page.not_run(f"MPI {what}: {doc['skipped']}")
+    if ident and ident.get("rows"):
+        page.p("<b>MPI: the same answers on 1 to 4 ranks</b> (issue 14 item 4; each rank computes its owned rows "
+               "and cells, so no sum changes order). Largest relative difference against the 1-rank run of any "
+               "history.csv column (over the column's largest magnitude) and of any summary.json result; "
+               "0 means bitwise identical. What differs is listed: only the rank-summed energy figures may, within "
+               "the summation-order bound 2 (n + n<sub>steps</sub>) u D that tests/mpi asserts.")
+        rows = [[r["case"], r["solver"], r["ranks"], fmt(r.get("nodes")), fmt(r.get("steps")),
+                 fmt(r["history_max_rel"], ".2g"), fmt(r["summary_max_rel"], ".2g"),
+                 "bitwise" if r["bitwise"] else ", ".join(r["differing"])] for r in ident["rows"]]
+        page.raw(table(["case", "solver", "ranks", "nodes", "steps", "history max rel", "summary max rel",
+                        "what differs"], rows))
+    if scal and scal.get("rows"):
+        page.p(f"<b>Strong scaling on this machine</b> (issue 14 item 5): time stepping alone (summary step_s, "
+               f"the fastest of {esc(scal.get('repeats'))} interleaved repetitions), {esc(scal.get('steps'))} steps "
+               "without frames; speed-up against 1 rank x 1 thread in brackets. The model for 8 to 1024 ranks "
+               "built on these numbers is docs/scaling.md.")
+        configs = ["1 rank x 1 thread", "2 ranks x 1 thread", "1 rank x 2 threads"]
+        rows = []
+        for r in scal["rows"]:
+            cells = [LABEL.get(r["solver"], r["solver"]), r["case"], f"{r['size']} {r['size_unit']}"]
+            for c in configs:
+                t, s = r["step_s"].get(c), r["speedup"].get(c)
+                cells.append("–" if t is None else f"{t:.3f} ({s:.2f})")
+            cells += [fmt(r.get("ns_per_item_step_1x1"), ".0f"), fmt(r.get("halo_bytes_per_rank_step"), ".0f")]
+            rows.append(cells)
+        page.raw(table(["solver", "case", "size"] + [f"{c} [s]" for c in configs] +
+                       ["ns per item-step (1 x 1)", "halo / ghost bytes per rank-step (2 ranks)"], rows))

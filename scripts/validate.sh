@@ -222,6 +222,13 @@ if [ "$FORCE" = 1 ] || [ ! -f "$OUT/bench/bench.json" ]; then
 fi
 
 find_python
+# MPI (issue 14): the identity table (cylinder 0.16 m and Taylor bar R/2.5 on 1-4 ranks against 1 rank,
+# both solvers) and strong scaling at 1 / 2 ranks x 1 thread against 1 rank x 2 threads on the cylinder
+# at 0.04 m (about 3 minutes on 2 cores; reused unless --force) -> $OUT/mpi/{identity,scaling}.json,
+# tables of the report's performance section. Without mpirun or an MPI build it records why it skipped.
+"$PY" "$DATA/scripts/mpi_study.py" --bin "$BIN" --cases "$CASES" --out "$OUT/mpi" \
+  --solvers "sph$(fem_available && echo ,fem)" $([ "$FORCE" = 1 ] && echo --force) \
+  || echo "validate: MPI study failed (see above)"
 # Manufactured solutions (issue 12): TL-SPH space studies (box with the prescribed layer, layer 2h,
 # a free face with the exact traction, the cylinder node set; 4 spacings each) and the temporal study
 # -> $OUT/mms/sph_mms.json (about 10 CPU-minutes; finished levels reused unless --force).
