@@ -26,6 +26,7 @@
 
 #include "apps/commands.h"
 #include "apps/fem_plugin.h"
+#include "apps/install_paths.h"
 #include "cases/case_reader.h"
 #include "compare/series.h"
 #include "compare/time_to_solution.h"
@@ -231,6 +232,7 @@ void time_to_solution(const BenchArgs& a)
   compare::TimeToSolutionOptions o;
   for (const auto& s : a.studies) o.studies.push_back(compare::parse_time_to_solution_study(s));
   if (o.studies.empty()) o.studies = compare::default_time_to_solution_studies();
+  for (auto& st : o.studies) st.case_file = shipped_case_path(st.case_file);
   o.solvers.clear();
   for (const char* s : {"sph", "fem"})
     if (std::find(a.solvers.begin(), a.solvers.end(), s) != a.solvers.end()) {
@@ -297,7 +299,7 @@ void bench_targets(const BenchArgs& a)
       continue;
     }
     BenchArgs ca = a;
-    ca.case_file = c.case_file;
+    ca.case_file = shipped_case_path(c.case_file);
     ca.sets.clear();
     SolverBench sb = solver_bench(ca, c.solver);
     const std::string dir = fmt::format("{}/target{}", a.out, i);
@@ -364,6 +366,9 @@ void add_bench_command(CLI::App& app)
   cmd->add_flag("--targets", args->targets,
                 "instead: only the named per-step configurations of issue 13 item 3 against their targets (2 threads)");
   cmd->callback([args] {
+    // The default cases are named relative to the data directory: found from an install too.
+    args->case_file = shipped_case_path(args->case_file);
+    args->fluid_case = shipped_case_path(args->fluid_case);
     if (args->time_to_solution) {
       try {
         time_to_solution(*args);

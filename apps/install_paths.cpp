@@ -73,6 +73,18 @@ fs::path data_dir()
                   "\nset SPHFEM_DATA_DIR to <prefix>/" SPHFEM_INSTALL_DATADIR " of an install");
 }
 
+std::string shipped_case_path(const std::string& path)
+{
+  const fs::path p(path);
+  if (p.is_absolute() || fs::exists(p)) return path;
+  try {
+    const fs::path installed = data_dir() / p;
+    if (fs::exists(installed)) return installed.string();
+  } catch (const CaseError&) {  // no data directory: the caller's error names the path asked for
+  }
+  return path;
+}
+
 std::string python_interpreter()
 {
   if (const char* env = std::getenv("SPHFEM_PYTHON"); env && *env) return env;

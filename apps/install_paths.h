@@ -26,6 +26,12 @@ std::filesystem::path executable_path();
 /// message lists the candidates tried).
 std::filesystem::path data_dir();
 
+/// A shipped case named relative to the data directory ("cases/taylor_bar/case.toml", the defaults of
+/// `sphfem bench`): the path itself when it exists from the working directory (a source checkout),
+/// else data_dir() / path when that exists (an install run from anywhere), else the path unchanged
+/// so that the error reading it names what was asked for.
+std::string shipped_case_path(const std::string& path);
+
 /// The python interpreter for reports/*.py: SPHFEM_PYTHON from the environment, else the one
 /// CMake found at configure time (with matplotlib and numpy), else /usr/bin/python3.
 std::string python_interpreter();

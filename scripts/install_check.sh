@@ -51,6 +51,14 @@ check() {
     || fail "$label: the trace does not show the case read from $prefix (is strace tracing?)"
   grep -q "^# Resolved from $prefix/share/sphfem/cases/taylor_green/case.toml" "$run/outputs/taylor_green/case.resolved.toml" \
     || fail "$label: the run did not read its case from $prefix/share/sphfem ($(head -1 "$run/outputs/taylor_green/case.resolved.toml"))"
+  # `sphfem bench` with its default case (named cases/... relative to the data directory): from an
+  # install in another directory it must find the installed case (a real bug found by the full
+  # fresh-prefix validate: bench and bench --time-to-solution looked for ./cases/).
+  (cd "$run" && env -u SPHFEM_DATA_DIR OMP_NUM_THREADS=1 "$prefix/bin/sphfem" bench --solvers sph --spacings 0.16,0.08 \
+     --threads 1 --steps 2 --repeat 1 --out bench > bench.log 2>&1) \
+    || fail "$label: sphfem bench with its default case: $(tail -3 "$run/bench.log")"
+  grep -qF "\"$prefix/share/sphfem/cases/oscillating_cylinder/case.toml\"" "$run/bench/bench.json" \
+    || fail "$label: sphfem bench did not run the installed default case ($(grep -o '"case": *"[^"]*"' "$run/bench/bench.json"))"
   rm -rf "$run/reports"
   (cd "$run" && "$prefix/bin/sphfem" report) || fail "$label: sphfem report"
   grep -q "taylor_green" "$run/reports/out/index.html" || fail "$label: the report does not show taylor_green"
