@@ -24,6 +24,7 @@
 #include "io/atomic_file.h"
 #include "io/run_checkpoint.h"
 #include "io/solid_recorder.h"
+#include "parallel/collectives.h"
 #include "parallel/mpi_env.h"
 #ifdef SPHFEM_HAVE_FLUIDS
 #include "sph/fluid/fluid_solver.h"
@@ -123,8 +124,8 @@ Scene restart_scene(RunArgs& a, RunOptions& opt)
   CaseReader reader = CaseReader::from_string(opt.case_text, file, opt.overrides);
   scene = load_scene(reader);
   io::check_checkpoint_case(ck, meta, scene);  // the case reader of this build reads it the same way
-  remove_stale_temporaries(a.restart);
-  if (!opt.quiet)
+  if (parallel::rank() == 0) remove_stale_temporaries(a.restart);  // under MPI rank 0 alone writes
+  if (!opt.quiet && parallel::rank() == 0)
     fmt::print("restart: {} from {} (step {}, t = {:.6e} s)\n", a.solver, ck.path(), meta.value("step", -1L),
                meta.value("time_s", 0.0));
   return scene;
@@ -176,17 +177,17 @@ void run(RunArgs& a)
   } else {
     entry = run_fem_plugin(scene, opt);  // deal.II is loaded here, and only here (apps/fem_plugin.h)
   }
-  if (entry.value("status", "") == "interrupted" && parallel::size() > 1) {  // every rank stopped at one step
-    if (parallel::rank() == 0)
-      fmt::print(stderr, "sphfem: {} on {}; no checkpoint under MPI (the outputs so far are whole)\n",
-                 entry.value("error", "interrupted"), parallel::describe());
-    throw ExitWith{128 + static_cast<int>(g_interrupt != 0 ? g_interrupt : SIGTERM)};
-  }
   if (entry.value("status", "") == "interrupted") {
-    fmt::print(stderr, "sphfem: {}; checkpoint {}; continue with: sphfem run --restart {}{}\n",
-               entry.value("error", "interrupted"), io::checkpoint_path(opt.out_dir, a.solver), opt.out_dir,
-               a.solver == "fem" ? " --solver fem" : "");
-    throw ExitWith{128 + static_cast<int>(g_interrupt)};
+    // Under MPI every rank stopped after the same step on the signal one of them received (the
+    // solvers max-reduce the flag each step): the exit code is that signal's on every rank.
+    const int sig = parallel::size() > 1 ? static_cast<int>(parallel::max(static_cast<double>(g_interrupt)))
+                                         : static_cast<int>(g_interrupt);
+    if (parallel::rank() == 0)
+      fmt::print(stderr, "sphfem: {}; checkpoint {}; continue with: {}sphfem run --restart {}{}\n",
+                 entry.value("error", "interrupted"), io::checkpoint_path(opt.out_dir, a.solver),
+                 parallel::size() > 1 ? fmt::format("mpirun -np {} ", parallel::size()) : "", opt.out_dir,
+                 a.solver == "fem" ? " --solver fem" : "");
+    throw ExitWith{128 + (sig != 0 ? sig : SIGTERM)};
   }
 }
 

@@ -34,22 +34,27 @@ int main(int argc, char** argv)
   } catch (const std::exception&) {
     compare::set_shipped_cases_dir("");
   }
+  // Under MPI (issue 14) bad input and an unstable run are decisions every rank takes alike (the
+  // same case, the same agreed step loop): rank 0 alone prints them, instead of once per rank. An
+  // internal error may be one rank's own: every rank prints it, naming itself.
+  const bool root = parallel::rank() == 0;
+  const std::string who = parallel::size() > 1 ? fmt::format(" (rank {} of {})", parallel::rank(), parallel::size()) : "";
   try {
     app.parse(argc, argv);
     if (debug_mapped) app::print_mapped_libraries();
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
+    const int rc = root ? app.exit(e) : e.get_exit_code();
     return rc == 0 ? 0 : app::bad_input;
   } catch (const app::ExitWith& e) {
     return e.code;
   } catch (const CaseError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
+    if (root) fmt::print(stderr, "error: {}\n", e.what());
     return app::bad_input;
   } catch (const InstabilityError& e) {
-    fmt::print(stderr, "error: {}\nThe last good output is kept.\n", e.what());
+    if (root) fmt::print(stderr, "error: {}\nThe last good output is kept.\n", e.what());
     return app::unstable;
   } catch (const std::exception& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
+    fmt::print(stderr, "error{}: {}\n", who, e.what());
     return app::internal_error;
   }
   return app::ok;

@@ -101,6 +101,7 @@
 #pragma once
 
 #include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <memory>
 #include <stdexcept>
@@ -236,6 +237,9 @@ class ExplicitSolid {
   void setup_manufactured();
   /// acc += source at t on the free nodes, acc = 0 on the driven ones.
   void add_manufactured_source(double t);
+  /// Collective, before rank 0 writes a checkpoint under MPI (explicit_solid_checkpoint.h): the
+  /// nodal state and the Gauss-point history whole on rank 0, every rank's accumulator shares.
+  void gather_checkpoint_state();
 
   const Scene& scene_;
   const NodeSet<dim>& nodes_;
@@ -259,6 +263,13 @@ class ExplicitSolid {
   /// This rank's share of a run on more than one MPI rank (fem_mpi.h; banner, "MPI"), else null:
   /// node loops run over its owned nodes, the element loop over its owned and ghost cells.
   std::shared_ptr<const FemDistribution<dim>> dist_;
+  /// Under MPI: the stop signal all ranks agreed on (max-reduced with the step's wave-rate
+  /// reduction, so every rank stops after the same step), the flag it reduces, and every rank's
+  /// accumulator shares gathered on rank 0 for a checkpoint.
+  volatile std::sig_atomic_t agreed_signal_ = 0;
+  const volatile std::sig_atomic_t* signal_source_ = nullptr;
+  std::vector<double> strain_energy_shares_, dissipation_shares_;
+  std::vector<long> projection_shares_;
 };
 
 /// Builds the node set, dispatches on the material once, runs, and returns the summary entry.

@@ -401,10 +401,12 @@ double ExplicitSolid<dim, Law>::element_forces(bool commit)
     if (!r.ok) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(c));
   }
   if (dist_) {  // one max-reduction a step (exact in any order); the energy sums wait for outputs
-    double m[2] = {static_cast<double>(bad), wave_rate};
-    max_in_place(m, 2);
+    // The stop signal rides along, so every rank stops after the same step (run(): agreed_signal_).
+    double m[3] = {static_cast<double>(bad), wave_rate, signal_source_ ? static_cast<double>(*signal_source_) : 0.0};
+    max_in_place(m, 3);
     bad = static_cast<std::int64_t>(m[0]);
     wave_rate = m[1];
+    if (m[2] != 0.0) agreed_signal_ = static_cast<std::sig_atomic_t>(m[2]);
   }
   bad_element_ = bad;
   wave_rate_max_ = wave_rate;
@@ -633,7 +635,11 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   const std::size_t n = x.size(), nc = geom_.n_cells;
-  const RunOptions opt = dist_ ? distributed_options(options) : options;
+  RunOptions opt = dist_ ? distributed_options(options) : options;
+  if (dist_) {  // the run loop reads the signal every rank agreed on (element_forces)
+    signal_source_ = options.interrupt;
+    opt.interrupt = &agreed_signal_;
+  }
   io::make_directories(opt.out_dir);
   RankRecorder<dim> rec(dist_ != nullptr, opt.out_dir, "fem", scene_, nodes_, mass);  // rank 0 writes
 
@@ -657,13 +663,17 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
                scene_.manufactured.motion, std::count(mms_->driven().begin(), mms_->driven().end(), char(1)), n);
 
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
+  // Under MPI every rank restores the whole state (rank 0 its recorder); a checkpoint is gathered on
+  // every rank and written by rank 0 (explicit_solid_checkpoint.h).
   const io::RunCheckpoints checkpoints(
       opt, scene_, "fem", sched, io::solver_and_recorder(*this, rec),
       [&] {
         internal_forces(false);
         check_state(0, 0.0);
         accelerations();
-      });
+      },
+      dist_ ? io::CheckpointRanks{parallel::rank(), parallel::size(), [this] { gather_checkpoint_state(); }}
+            : io::CheckpointRanks{});
   mms::Errors mms_errors;
   auto write = [&](long step, double t, bool last_frame) {
     // On MPI ranks the energies are this rank's owned cells' (summed here, in rank order: rounding only).

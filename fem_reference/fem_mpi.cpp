@@ -107,8 +107,12 @@ FemDistribution<dim> make_fem_distribution(const NodeSet<dim>& nodes, const para
     out.cells.push_back(static_cast<std::int32_t>(c));
     out.cell_owned.push_back(p.cell_owner[c] == out.rank ? 1 : 0);
     out.n_owned_cells += p.cell_owner[c] == out.rank ? 1 : 0;
-    for (const auto a : nodes.cells[c])
+    int lowest = out.size;
+    for (const auto a : nodes.cells[c]) {
       if (!is_owned[a]) is_ghost[a] = 1;
+      lowest = std::min(lowest, p.node_owner[a]);
+    }
+    if (lowest == out.rank) out.kept_cells.push_back(static_cast<std::int32_t>(c));
   }
   for (std::size_t i = 0; i < nodes.size(); ++i)
     if (is_ghost[i]) out.ghost_nodes.push_back(static_cast<std::int32_t>(i));

@@ -41,6 +41,10 @@ struct FemDistribution {
   std::vector<std::int32_t> cells;        ///< cells holding an owned node, increasing
   std::vector<char> cell_owned;           ///< per entry of `cells`: cell_owner == rank
   std::vector<std::int32_t> ghost_nodes;  ///< vertices of `cells` owned by other ranks, increasing
+  /// The entries of `cells` whose Gauss-point history this rank contributes to a checkpoint: those
+  /// whose lowest vertex owner is this rank (every cell is in the `cells` of exactly that rank, its
+  /// history advanced there; the cell's own owner need not hold one of its vertices).
+  std::vector<std::int32_t> kept_cells;
   std::size_t n_owned_cells = 0;
 
   /// Positions of the ghost nodes from their owners: x[node * dim + d] of the owned nodes in, of the
@@ -91,22 +95,12 @@ std::vector<T> gather_nodal(const FemDistribution<dim>& D, const std::vector<T>&
 
 namespace sphfem::fem {
 
-/// The run options of a rank of a partitioned run: checkpoints and restarts are refused (CaseError,
-/// exit 2: the checkpoint holds one process's state), SIGINT/SIGTERM end the run through the MPI
-/// launcher instead of a checkpoint (the ranks would see the flag at different steps), and only
-/// rank 0 prints.
+/// The run options of a rank of a partitioned run: only rank 0 prints. Checkpoints and restarts
+/// work as on one rank (rank 0 writes the gathered state, every rank reads it: explicit_solid_
+/// checkpoint.h); the stop signal is agreed across ranks by ExplicitSolid::run.
 inline RunOptions distributed_options(const RunOptions& o)
 {
-  if (o.restart)
-    throw CaseError(fmt::format("--restart: checkpoints of the FE reference are written on one MPI rank only; this "
-                                "run has {} (restart it without mpirun, or with -np 1)",
-                                parallel::size()));
-  if (o.checkpoint_interval > 0.0)
-    throw CaseError(fmt::format("checkpoint interval {} s (--checkpoint-interval or output.checkpoint_interval): the "
-                                "FE reference writes checkpoints on one MPI rank only; this run has {} (set 0)",
-                                o.checkpoint_interval, parallel::size()));
   RunOptions r = o;
-  r.interrupt = nullptr;
   r.quiet = o.quiet || parallel::rank() != 0;
   return r;
 }

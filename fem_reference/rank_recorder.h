@@ -35,7 +35,13 @@ class RankRecorder {
   {
     if (rec_) rec_->flush();
   }
-  void checkpoint(io::StateArchive& ar) { rec_->checkpoint(ar); }  // one rank only (refused on more)
+  /// Rank 0 saves (the only rank that saves) and restores its recorder; a restore then shares the
+  /// restored energies with every rank (every rank restores, so this collective is matched).
+  void checkpoint(io::StateArchive& ar)
+  {
+    if (rec_) rec_->checkpoint(ar);
+    if (!ar.saving()) share();
+  }
   bool writes() const { return rec_.has_value(); }
   nlohmann::json summary_fields() const { return rec_ ? rec_->summary_fields() : nlohmann::json::object(); }
   std::string momentum_report() const { return rec_ ? rec_->momentum_report() : std::string(); }

@@ -18,7 +18,7 @@ std::string resolved_text(const Scene& scene)
 }
 
 nlohmann::json checkpoint_meta(const RunOptions& opt, const Scene& scene, const std::string& solver, long step,
-                               double time)
+                               double time, int ranks)
 {
   return {{"format", "sphfem checkpoint"},
           {"build", build_info().id()},
@@ -30,7 +30,8 @@ nlohmann::json checkpoint_meta(const RunOptions& opt, const Scene& scene, const 
           {"overrides", opt.overrides},
           {"resolved", resolved_text(scene)},
           {"step", step},
-          {"time_s", time}};
+          {"time_s", time},
+          {"ranks", ranks}};
 }
 
 nlohmann::json read_checkpoint_meta(const CheckpointReader& ck)

@@ -624,12 +624,6 @@ RunOptions TotalLagrangianSolid<dim, Law>::distributed_options(const RunOptions&
 {
   RunOptions opt = options;
   if (!halo_) return opt;
-  // Checkpoints would need the state gathered to rank 0 and scattered back on a restart: refused
-  // (exit 2) until then. A signal still stops the run cleanly (status "interrupted", a last frame).
-  if (options.restart || options.checkpoint_interval > 0.0)
-    throw CaseError(fmt::format("{}: checkpoints and --restart under MPI ({}) are not supported yet: run with "
-                                "--checkpoint-interval 0 (and output.checkpoint_interval = 0), or on one rank",
-                                scene_.file, parallel::describe()));
   opt.quiet = options.quiet || parallel::rank() != 0;
   signal_source_ = options.interrupt;
   opt.interrupt = &agreed_signal_;  // what the run loop reads: the same on every rank after each step
@@ -762,18 +756,23 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
   }
 
   // State: initial, or restored from the checkpoint (--restart, io/run_checkpoint.h).
+  // Under MPI every rank restores the whole state, rank 0 its recorder; a checkpoint is gathered
+  // on every rank and written by rank 0 (total_lagrangian_checkpoint.cpp).
   const io::RunCheckpoints checkpoints(
       opt, scene_, "sph", sched,
       [&](io::StateArchive& ar) {
         checkpoint(ar);
-        rec->checkpoint(ar);
+        if (rec) rec->checkpoint(ar);
       },
       [&] {
         if (distributed) return start_distributed();
         deformation_and_stress(false);
         check_state(0, 0.0);
         accelerations();
-      });
+      },
+      distributed ? io::CheckpointRanks{parallel::rank(), parallel::size(), [this] { gather_checkpoint_state(); }}
+                  : io::CheckpointRanks{});
+  if (distributed && opt.restart) figures.update(rec);  // the restored recorder's figures on every rank
   auto record_state = [&](io::SolidRecorder<dim>& r, long step, double t, bool last_frame, double dissipation) {
     auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), dissipation);
     const auto F3 = deformation_gradient3();
@@ -805,10 +804,10 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
   const auto t_setup = clock::now();
   if (!opt.restart) write(0, 0.0, false);
 
-  // Under MPI every rank's loop reads rank 0's figures, and writes no checkpoint (refused above).
+  // Under MPI every rank's loop reads rank 0's figures.
   const LoopResult loop =
       distributed ? run_solid_steps(*this, sched, figures, opt, scene_.output.progress_every, write, "sph",
-                                    "particle-step", n)
+                                    "particle-step", n, checkpoints.hooks())
                   : run_solid_steps(*this, sched, *rec, opt, scene_.output.progress_every, write, "sph",
                                     "particle-step", n, checkpoints.hooks());
   if (mms_) write_manufactured_state(opt.out_dir + "/sph/manufactured_final.csv");

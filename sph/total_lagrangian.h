@@ -165,8 +165,11 @@ class TotalLagrangianSolid {
   void start_distributed();
   /// Collective: the owned x, v, F and history of every rank into rank 0's arrays (outputs).
   void gather_to_root();
-  /// The options of a distributed run (refuses checkpoints; rank 0 alone prints; the agreed signal).
+  /// The options of a distributed run (rank 0 alone prints; the agreed signal).
   RunOptions distributed_options(const RunOptions& options);
+  /// Collective, before rank 0 writes a checkpoint (total_lagrangian_checkpoint.cpp): what
+  /// checkpoint() saves, whole on rank 0, and every rank's dissipation share.
+  void gather_checkpoint_state();
 
   const Scene& scene_;
   const NodeSet<dim>& nodes_;
@@ -194,6 +197,7 @@ class TotalLagrangianSolid {
   std::vector<std::int32_t> mms_driven_;            ///< driven particles (acc zeroed)
   double time_ = 0.0;                               ///< time of x (and of the last accelerations())
   std::shared_ptr<parallel::Halo> halo_;            ///< only under MPI with more than one rank
+  std::vector<double> dissipation_shares_;          ///< every rank's plastic_dissipation_ (rank 0, at a checkpoint)
   /// The stop signal all ranks agreed on (a max-reduction every step) and the flag it reduces.
   volatile std::sig_atomic_t agreed_signal_ = 0;
   const volatile std::sig_atomic_t* signal_source_ = nullptr;

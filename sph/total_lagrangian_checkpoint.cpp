@@ -3,7 +3,18 @@
 // F and P, Q (output and the next gather), the J2 history (both buffers: the pass writes the
 // updated one from the committed one), the accumulated plastic dissipation, the time and the
 // particle flagged by the last pass. Everything else is rebuilt from the case by the constructor.
+//
+// Under MPI (issue 14 item 3) rank 0 writes the same file after gather_checkpoint_state() put the
+// other ranks' rows into its arrays; the plastic dissipation, accumulated per rank over its own
+// rows, is stored as the total and the shares in rank order (io::archive_rank_shares), and the
+// meta section records the rank count. A restart reads the file on every rank: each rank's arrays
+// are then whole and current, its owned rows step on, and on the same rank count each rank takes
+// back its share, so the restarted run is bitwise the uninterrupted one. On another rank count
+// (the halo and partition are rebuilt from the case) the state is the same, and the dissipation
+// total goes to rank 0: its later sums differ from the uninterrupted run's by rounding only.
 #include "io/run_checkpoint.h"
+#include "parallel/halo.h"
+#include "parallel/state_gather.h"
 #include "sph/total_lagrangian.h"
 
 namespace sphfem::sph {
@@ -15,12 +26,30 @@ void TotalLagrangianSolid<dim, Law>::checkpoint(io::StateArchive& ar)
   ar.sized_field("sph.F", F);
   ar.sized_field("sph.P", P);
   ar.sized_field("sph.Q", Q);
-  ar.field("sph.plastic_dissipation", plastic_dissipation_);
+  const std::vector<double> shares = halo_ ? dissipation_shares_ : std::vector<double>{plastic_dissipation_};
+  io::archive_rank_shares(ar, "sph.plastic_dissipation", shares, plastic_dissipation_, parallel::rank(),
+                          parallel::size());
   ar.field("sph.time", time_);
   ar.field("sph.bad_particle", bad_particle_);
   ar.field("sph.lagrangian_modulus_max", lagrangian_modulus_max_);  // the next step's stable step (sph/stable_step.h)
 }
 
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::gather_checkpoint_state()
+{
+  gather_to_root();  // x, v, F, the history (what the outputs gather)
+  const std::vector<std::int32_t>& owned = halo_->owned();
+  parallel::gather_records_to_root(owned, acc);
+  parallel::gather_records_to_root(owned, P);
+  parallel::gather_records_to_root(owned, Q);
+  if constexpr (Law::has_history) parallel::gather_records_to_root(owned, history_new_);
+  dissipation_shares_ = parallel::gather_shares(plastic_dissipation_);
+}
+
+template void TotalLagrangianSolid<2, materials::NeoHookean>::gather_checkpoint_state();
+template void TotalLagrangianSolid<3, materials::NeoHookean>::gather_checkpoint_state();
+template void TotalLagrangianSolid<2, materials::J2Plasticity>::gather_checkpoint_state();
+template void TotalLagrangianSolid<3, materials::J2Plasticity>::gather_checkpoint_state();
 template void TotalLagrangianSolid<2, materials::NeoHookean>::checkpoint(io::StateArchive&);
 template void TotalLagrangianSolid<3, materials::NeoHookean>::checkpoint(io::StateArchive&);
 template void TotalLagrangianSolid<2, materials::J2Plasticity>::checkpoint(io::StateArchive&);
