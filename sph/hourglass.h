@@ -65,30 +65,34 @@ class HourglassControl {
 
   double coefficient() const { return coefficient_; }
 
-  /// f_a = sum_b f_ab (header formula), gathered over row a (no atomics).
+  /// f_a = sum_b f_ab (header formula) of row a: reads X, x and F of a and of its neighbours only
+  /// (under MPI the solver receives x_b and F_b of the halo first: sph/total_lagrangian.cpp).
+  Point force_at(std::size_t a, const std::vector<Point>& X, const NeighbourRows& rows, const std::vector<Point>& x,
+                 const std::vector<Mat>& F) const
+  {
+    Point fa = Point::Zero();
+    for (std::int64_t k = rows.offset[a]; k < rows.offset[a + 1]; ++k) {
+      const std::size_t b = static_cast<std::size_t>(rows.index[k]);
+      if (b == a) continue;
+      const Point Xab = X[b] - X[a];
+      const Point xab = x[b] - x[a];
+      const Mat Fsum = F[a] + F[b];
+      const Point err = Fsum * Xab - 2.0 * xab;  // eps^a + eps^b
+      const double r2 = xab.squaredNorm();
+      // f_ab = -c_ab (delta^a + delta^b) x_ab / r = -c_ab (err . x_ab) x_ab / r^2
+      fa -= (stiffness_[k] * err.dot(xab) / r2) * xab;
+    }
+    return fa;
+  }
+
+  /// f_a = force_at(a) for every a, gathered over row a (no atomics).
   void forces(const std::vector<Point>& X, const NeighbourRows& rows, const std::vector<Point>& x,
               const std::vector<Mat>& F, std::vector<Point>& f) const
   {
     const std::size_t n = x.size();
     f.resize(n);
-    const std::int64_t* offset = rows.offset.data();
-    const std::int32_t* index = rows.index.data();
 #pragma omp parallel for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) {
-      Point fa = Point::Zero();
-      for (std::int64_t k = offset[a]; k < offset[a + 1]; ++k) {
-        const std::size_t b = static_cast<std::size_t>(index[k]);
-        if (b == a) continue;
-        const Point Xab = X[b] - X[a];
-        const Point xab = x[b] - x[a];
-        const Mat Fsum = F[a] + F[b];
-        const Point err = Fsum * Xab - 2.0 * xab;  // eps^a + eps^b
-        const double r2 = xab.squaredNorm();
-        // f_ab = -c_ab (delta^a + delta^b) x_ab / r = -c_ab (err . x_ab) x_ab / r^2
-        fa -= (stiffness_[k] * err.dot(xab) / r2) * xab;
-      }
-      f[a] = fa;
-    }
+    for (std::size_t a = 0; a < n; ++a) f[a] = force_at(a, X, rows, x, F);
   }
 
   /// acc_a += f_a / m_a.

@@ -453,10 +453,9 @@ template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::setup_distributed()
 {
   // What the distributed step does not carry yet is refused before anything runs (exit 2).
-  if (hourglass_ || mms_)
-    throw CaseError(fmt::format("{}: {} under MPI ({}): not supported yet; run it on one rank", scene_.file,
-                                hourglass_ ? "sph.hourglass_coefficient > 0" : "[manufactured]",
-                                parallel::describe()));
+  if (mms_)
+    throw CaseError(fmt::format("{}: [manufactured] under MPI ({}): not supported yet; run it on one rank",
+                                scene_.file, parallel::describe()));
   // Every rank computes the same partition (METIS with a fixed seed on the node-set cells) and the
   // halo from the full reference rows, without communication.
   const parallel::Partition part = parallel::partition_node_set<dim>(nodes_, parallel::size());
@@ -474,7 +473,11 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
   //   1. kick, drift, wall, y_a over the owned rows                  -> start(y)
   //   2. F, P, Q over the interior rows; finish(y); the boundary rows -> start(Q)
   //   3. force, gravity, fixed, kick over the interior rows; finish(Q); the boundary rows
+  // Hourglass control (sph/hourglass.h) reads x_b and F_b of row a besides: after finish(Q) the
+  // master also receives x and F of the halo (two more fields, not overlapped: the control is off
+  // by default), and the force of a row adds f_a / m_a where accelerations() does, before gravity.
   parallel::Halo& halo = *halo_;
+  const HourglassControl<dim>* hg = hourglass_ ? &*hourglass_ : nullptr;
   const std::int32_t* owned = halo.owned().data();
   const std::int32_t* interior = halo.interior().data();
   const std::int32_t* boundary = halo.boundary().data();
@@ -494,6 +497,7 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
   std::int64_t bad = -1;
   auto force_and_kick = [&](std::size_t a) __attribute__((always_inline)) {
     Point aa = internal_acceleration_at(a);
+    if (hg) aa += hg->force_at(a, nodes_.X, grad_.rows, x, F) / mass[a];
     if (gravity) aa += g_;  // Eq. (10)
     if (fixed && fixed[a]) aa.setZero();
     acc[a] = aa;
@@ -533,7 +537,10 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
 #pragma omp for schedule(static) nowait
     for (std::int64_t i = 0; i < n_interior; ++i) force_and_kick(static_cast<std::size_t>(interior[i]));
 #pragma omp master
-    halo.finish();
+    {
+      halo.finish();
+      if (hg) exchange_hourglass_fields();  // halo entries only: the interior rows read owned x, F
+    }
 #pragma omp barrier
 #pragma omp for schedule(static) nowait
     for (std::int64_t i = 0; i < n_boundary; ++i) force_and_kick(static_cast<std::size_t>(boundary[i]));
@@ -549,6 +556,17 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
   // This rank's share; summed across ranks at the outputs (not bitwise the one-rank sum: its order
   // changes with the partition, docs/method.md).
   if constexpr (Law::has_history) plastic_dissipation_ += dissipation;
+}
+
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::exchange_hourglass_fields()
+{
+  // The hourglass force of row a reads x_b and F_b (sph/hourglass.h): the halo's current values,
+  // written into the halo entries of x and F (which nothing else on this rank reads).
+  halo_->start(x.data());
+  halo_->finish();
+  halo_->start(F.data());
+  halo_->finish();
 }
 
 template <int dim, class Law>
@@ -580,10 +598,12 @@ void TotalLagrangianSolid<dim, Law>::start_distributed()
   check_state(0, 0.0);
   halo.start(Q.data());
   halo.finish();
+  if (hourglass_) exchange_hourglass_fields();
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n_owned; ++i) {
     const std::size_t a = static_cast<std::size_t>(owned[i]);
     acc[a] = internal_acceleration_at(a);
+    if (hourglass_) acc[a] += hourglass_->force_at(a, nodes_.X, grad_.rows, x, F) / mass[a];  // sph/hourglass.h
     if (gravity_) acc[a] += g_;  // Eq. (10)
     if (any_fixed_ && fixed_[a]) acc[a].setZero();
   }
@@ -815,8 +835,10 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
   if (distributed) {  // collective: the partition and halo figures over the ranks (docs/outputs.md)
     const parallel::Halo& h = *halo_;
     const double owned = static_cast<double>(h.owned().size()), recv = static_cast<double>(h.received_nodes());
-    // Per step each rank receives y_b (before Eq. 16) and Q_b (before Eq. 17) of its halo, padded.
-    const double bytes = recv * static_cast<double>(sizeof(PaddedVec) + sizeof(PaddedMat));
+    // Per step each rank receives y_b (before Eq. 16) and Q_b (before Eq. 17) of its halo, padded,
+    // and with hourglass control x_b and F_b.
+    const double bytes = recv * static_cast<double>(sizeof(PaddedVec) + sizeof(PaddedMat) +
+                                                    (hourglass_ ? sizeof(Point) + sizeof(Mat) : 0));
     double mx[6] = {owned, -owned, recv, bytes, static_cast<double>(h.peers()), loop.step_s};
     parallel::max_in_place(mx, 6);
     mpi_fields = {{"ranks", parallel::size()},

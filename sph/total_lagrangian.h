@@ -156,11 +156,14 @@ class TotalLagrangianSolid {
 
   // MPI (issue 14 item 2; parallel/halo.h): under mpirun with more than one rank, each rank steps
   // the particles it owns (parallel/partition.h) with the serial per-particle code and receives
-  // the halo values y_b (before Eq. 16) and Q_b (before Eq. 17) of its rows' other particles.
+  // the halo values y_b (before Eq. 16) and Q_b (before Eq. 17) of its rows' other particles, and
+  // with hourglass control x_b and F_b (sph/hourglass.h).
   /// The partition and the halo (constructor; refuses what the distributed step lacks).
   void setup_distributed();
   /// fused_step over the owned rows, exchanging the halo fields overlapped with the interior rows.
   void fused_step_distributed(double dt);
+  /// Master thread: x_b and F_b of the halo (what the hourglass force reads besides Q_b).
+  void exchange_hourglass_fields();
   /// The initial F, stress and accelerations over the owned rows (the serial run's start()).
   void start_distributed();
   /// Collective: the owned x, v, F and history of every rank into rank 0's arrays (outputs).

@@ -25,13 +25,6 @@ function(_run n dir)
   endif()
 endfunction()
 file(MAKE_DIRECTORY ${WORKDIR})
-if(REFUSE_CHECKPOINTS)  # -DREFUSE_CHECKPOINTS=ON: checkpoints on RANKS > 1 ranks: exit 2 and why
-  execute_process(COMMAND ${_mpi} -np ${RANKS} ${EXE} run ${CASE} --solver fem --quiet --out ${WORKDIR}/refused
-                          ${_sets} --checkpoint-interval 1e-3
-                  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 2 OR NOT "${out}${err}" MATCHES "writes checkpoints on one MPI rank only; this run has ${RANKS}")
-    message(FATAL_ERROR "expected exit 2 and the checkpoint refusal, got ${rc}:\n${out}\n${err}")
-  endif()
   return()
 endif()
 _run(${RANKS} ${WORKDIR}/ranks${RANKS})

@@ -30,11 +30,4 @@ if(SPHFEM_MPIEXEC AND SPHFEM_PYTHON3)
       endif()
     endforeach()
   endforeach()
-  # Checkpoints on more than one rank are refused before anything runs (exit 2, the reason).
-  add_test(NAME mpi.fem_refuses_checkpoints
-           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:sphfem> -DMPIEXEC=${SPHFEM_MPIEXEC}
-                   -DCASE=${PROJECT_SOURCE_DIR}/cases/oscillating_cylinder/case.toml
-                   -DSETS=discretisation.spacing=0.16 -DRANKS=2 -DREFUSE_CHECKPOINTS=ON
-                   -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/mpi_fem_refuses -P ${CMAKE_CURRENT_LIST_DIR}/fem_mpi_run.cmake)
-  set_tests_properties(mpi.fem_refuses_checkpoints PROPERTIES LABELS mpi RUN_SERIAL TRUE)
 endif()

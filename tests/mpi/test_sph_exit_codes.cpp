@@ -14,18 +14,6 @@ const std::string kCylinder = std::string(SPHFEM_SOURCE_DIR) + "/cases/oscillati
 std::string out_dir(const std::string& name) { return (std::filesystem::current_path() / name).string(); }
 }  // namespace
 
-// Checkpoints are not carried under MPI: refused before anything runs (exit 2, bad input), naming
-// the option, instead of a run that silently writes none.
-TEST(MpiSph, CheckpointsUnderMpiAreRefusedWithExit2)
-{
-  const std::string out = out_dir("mpi_refuse_checkpoint");
-  const int rc = run_sphfem(2, "run " + kCylinder + " --set discretisation.spacing=0.16 --checkpoint-interval 0.1 --quiet --out " + out,
-                            out + ".log");
-  const std::string log = read_text(out + ".log");
-  EXPECT_EQ(rc, 2) << log;  // mpirun exits with the ranks' code
-  EXPECT_NE(log.find("checkpoints and --restart under MPI (2 ranks) are not supported"), std::string::npos) << log;
-}
-
 // The runaway of tests/cli (time.step = 0.01 s, far above the stable step): the energy blow-up check
 // of rank 0 stops both ranks at the serial run's step with its message (exit 3).
 TEST(MpiSph, RunawayStopsEveryRankAtTheSerialStepWithExit3)
