@@ -266,7 +266,7 @@ TEST(MpiInterruption, SphSigtermToOneRankStopsBothWith143AndTheRestartIsBitwise)
 // sph.hourglass_coefficient = 1 (the mms_cylinder study's value) is bitwise the serial run on 1 to
 // 4 ranks (elastic: no rank-summed figure; -np 1 runs no halo, the identity tests cover it). The override must change the run (else the check is
 // vacuous): its tip history differs from the shipped case's.
-TEST(MpiSph, CylinderWithHourglassCoefficientOverrideOnOneToFourRanksIsBitwiseTheSerialRun)
+TEST(MpiSph, CylinderWithHourglassCoefficientOverrideOnTwoToFourRanksIsBitwiseTheSerialRun)
 {
   const std::string args = "run " + kCylinder + " --solver sph --quiet --set discretisation.spacing=0.16 ";
   const std::string hg = "--set sph.hourglass_coefficient=1 ";
