@@ -48,6 +48,14 @@ const char* kIdNames[] = {"node_id", "id", "particle_id", "ids"};
 Frame read_vtk_points(const std::string& path, double time, const std::string& id_array)
 {
   if (!fs::exists(path)) throw ScoreInputError(fmt::format("{}: no such file", path));
+  if (ends_with(path, ".pvtu")) {  // a partitioned sphfem frame (io/vtu_series.h): its pieces merged
+    if (time < 0) throw ScoreInputError(fmt::format("{}: a .pvtu frame is read through its .pvd (the times)", path));
+    try {
+      return read_vtu(path, time);
+    } catch (const CompareError& e) {
+      throw ScoreInputError(e.what());
+    }
+  }
   vtkPointSet* ps = nullptr;
   vtkNew<vtkXMLUnstructuredGridReader> ug;
   vtkNew<vtkXMLPolyDataReader> pd;

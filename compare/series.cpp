@@ -1,8 +1,10 @@
 #include "compare/series.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -10,6 +12,7 @@
 
 #include <fmt/format.h>
 #include <vtkCellArray.h>
+#include <vtkCellData.h>
 #include <vtkDataArray.h>
 #include <vtkIdList.h>
 #include <vtkNew.h>
@@ -38,7 +41,21 @@ const PointArray& Frame::array(const std::string& name) const
   return it->second;
 }
 
+namespace {
+Frame read_pvtu(const std::string& path, double time);
+Frame read_one_vtu(const std::string& path, double time, std::vector<std::int64_t>* cell_id);
+}  // namespace
+
 Frame read_vtu(const std::string& path, double time)
+{
+  if (path.size() > 5 && path.compare(path.size() - 5, 5, ".pvtu") == 0) return read_pvtu(path, time);
+  return read_one_vtu(path, time, nullptr);
+}
+
+namespace {
+
+/// One .vtu; `cell_id` (a piece): its cells' `cell_id` array, which it must have when it has cells.
+Frame read_one_vtu(const std::string& path, double time, std::vector<std::int64_t>* cell_id)
 {
   if (!std::filesystem::exists(path)) throw CompareError(fmt::format("{}: no such file", path));
   vtkNew<vtkXMLUnstructuredGridReader> reader;
@@ -64,8 +81,18 @@ Frame read_vtu(const std::string& path, double time)
     if (nv != f.nodes_per_cell) throw CompareError(fmt::format("{}: mixed hexahedra and quads", path));
     for (int v = 0; v < nv; ++v) f.cells.push_back(pts->GetId(v));
   }
+  if (cell_id && f.nodes_per_cell > 0) {
+    vtkDataArray* ids = grid->GetCellData()->GetArray("cell_id");
+    if (!ids || ids->GetNumberOfTuples() != grid->GetNumberOfCells())
+      throw CompareError(fmt::format("{}: a piece of a partitioned frame without the cell array 'cell_id'", path));
+    for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c)
+      if (grid->GetCellType(c) == VTK_HEXAHEDRON || grid->GetCellType(c) == VTK_QUAD)
+        cell_id->push_back(static_cast<std::int64_t>(std::llround(ids->GetComponent(c, 0))));
+  }
   return f;
 }
+
+}  // namespace
 
 void read_point_set(vtkPointSet* ps, const std::string& id_array, Frame& f)
 {
@@ -135,6 +162,118 @@ double frame_time(const std::string& text, const std::string& path, std::size_t 
   if (!whole || !std::isfinite(t))
     throw CompareError(fmt::format("{}: DataSet {}: timestep \"{}\" is not a finite number [s]", path, frame, text));
   return t;
+}
+
+std::string read_text(const std::string& path, const char* what)
+{
+  std::ifstream is(path);
+  if (!is) throw CompareError(fmt::format("{}: no such file ({})", path, what));
+  std::stringstream ss;
+  ss << is.rdbuf();
+  return ss.str();
+}
+
+/// The attribute `name` of every `<element ...>` tag of `text`, in order (scanned by hand, as read_pvd).
+std::vector<std::string> element_attributes(const std::string& text, const std::string& element,
+                                            const std::string& name, const std::string& path)
+{
+  std::vector<std::string> out;
+  const std::string open = "<" + element;
+  for (std::size_t at = text.find(open); at != std::string::npos; at = text.find(open, at + 1)) {
+    const std::size_t attrs = at + open.size();
+    if (attrs < text.size() && is_word_char(text[attrs])) continue;  // <PieceX...: another element
+    const std::size_t close = text.find('>', attrs);
+    if (close == std::string::npos) break;
+    const auto value = attribute(text.substr(attrs, close - attrs), name);
+    if (!value) throw CompareError(fmt::format("{}: a {} without the {} attribute", path, element, name));
+    out.push_back(*value);
+    at = close;
+  }
+  return out;
+}
+
+/// A partitioned frame (io/vtu_series.h): the pieces merged by node_id and cell_id.
+Frame read_pvtu(const std::string& path, double time)
+{
+  const std::string text = read_text(path, "a partitioned frame");
+  const std::vector<std::string> sources = element_attributes(text, "Piece", "Source", path);
+  if (sources.empty()) throw CompareError(fmt::format("{}: the parallel frame names no pieces", path));
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  std::vector<Frame> pieces;
+  std::vector<std::vector<std::int64_t>> cell_ids(sources.size());
+  for (std::size_t k = 0; k < sources.size(); ++k) {
+    const std::filesystem::path src = sources[k];
+    const std::string file = (src.is_absolute() ? src : base / src).string();
+    if (!std::filesystem::exists(file))
+      throw CompareError(fmt::format("{}: piece {} of {}, '{}', is missing (an incomplete partitioned frame)", path, k,
+                                     sources.size(), file));
+    pieces.push_back(read_one_vtu(file, time, &cell_ids[k]));
+  }
+  // Points: every node_id once, in increasing order; a node in several pieces must be the same bits
+  // in each (its owner's value copied, parallel/output_piece.h).
+  std::vector<std::int64_t> ids;
+  for (const Frame& p : pieces) ids.insert(ids.end(), p.node_id.begin(), p.node_id.end());
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  auto index_of = [&](std::int64_t id) {
+    return static_cast<std::size_t>(std::lower_bound(ids.begin(), ids.end(), id) - ids.begin());
+  };
+  const std::size_t n = ids.size();
+  Frame f;
+  f.file = path;
+  f.time = time;
+  f.node_id = ids;
+  f.points.resize(n);
+  for (const auto& [name, a] : pieces.front().arrays) f.arrays[name] = PointArray{a.components, std::vector<double>(n * a.components)};
+  std::vector<int> from(n, -1);  // the piece that set each point first
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    const Frame& p = pieces[k];
+    if (p.arrays.size() != f.arrays.size())
+      throw CompareError(fmt::format("{}: its pieces hold different point arrays ({} against {})", path, p.file,
+                                     pieces.front().file));
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const std::size_t j = index_of(p.node_id[i]);
+      const bool first = from[j] < 0;
+      auto put = [&](double* dst, const double* src, int count, const std::string& what) {
+        if (first) {
+          std::memcpy(dst, src, sizeof(double) * count);
+        } else if (std::memcmp(dst, src, sizeof(double) * count) != 0) {
+          throw CompareError(fmt::format("{}: node_id {} differs between its pieces {} and {} ({})", path,
+                                         p.node_id[i], pieces[from[j]].file, p.file, what));
+        }
+      };
+      put(f.points[j].data(), p.points[i].data(), 3, "position");
+      for (auto& [name, a] : f.arrays) {
+        const auto it = p.arrays.find(name);
+        if (it == p.arrays.end() || it->second.components != a.components)
+          throw CompareError(fmt::format("{}: piece {} lacks the point array '{}' of {}", path, p.file, name,
+                                         pieces.front().file));
+        put(a.values.data() + j * a.components, it->second.values.data() + i * a.components, a.components, name);
+      }
+      if (first) from[j] = static_cast<int>(k);
+    }
+  }
+  // Cells: each once, in cell_id order, their vertices as indices of the merged points.
+  std::vector<std::pair<std::int64_t, std::vector<std::int64_t>>> cells;
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    const Frame& p = pieces[k];
+    if (p.nodes_per_cell == 0) continue;
+    if (f.nodes_per_cell == 0) f.nodes_per_cell = p.nodes_per_cell;
+    if (p.nodes_per_cell != f.nodes_per_cell) throw CompareError(fmt::format("{}: mixed hexahedra and quads", path));
+    const std::size_t nv = static_cast<std::size_t>(p.nodes_per_cell);
+    for (std::size_t c = 0; c < cell_ids[k].size(); ++c) {
+      std::vector<std::int64_t> v(nv);
+      for (std::size_t a = 0; a < nv; ++a) v[a] = static_cast<std::int64_t>(index_of(p.node_id[p.cells[c * nv + a]]));
+      cells.emplace_back(cell_ids[k][c], std::move(v));
+    }
+  }
+  std::sort(cells.begin(), cells.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    if (c > 0 && cells[c].first == cells[c - 1].first)
+      throw CompareError(fmt::format("{}: cell_id {} is in two pieces", path, cells[c].first));
+    f.cells.insert(f.cells.end(), cells[c].second.begin(), cells[c].second.end());
+  }
+  return f;
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // Reading one solver's VTU/PVD series back (the schema io/solid_recorder.h writes): a .pvd
-// collection parsed for its times and files, each .vtu read through vtkXMLUnstructuredGridReader.
+// collection parsed for its times and files, each .vtu read through vtkXMLUnstructuredGridReader;
+// a partitioned run's .pvtu frames (one piece per MPI rank) read as the serial frame (read_vtu).
 #pragma once
 
 #include <cstdint>
@@ -46,7 +47,10 @@ struct Frame {
   const PointArray& array(const std::string& name) const;
 };
 
-/// Reads a .vtu file (throws CompareError naming the file when it cannot be read or lacks node_id).
+/// Reads a frame: a .vtu file, or a partitioned run's .pvtu (io/vtu_series.h) whose pieces are merged
+/// into the serial frame: points in node_id order with a node shared by pieces once, cells in
+/// `cell_id` order. Throws CompareError naming the file when it cannot be read or lacks node_id, when a
+/// piece is missing, or when a node's copies in two pieces differ in any bit.
 Frame read_vtu(const std::string& path, double time = 0.0);
 
 /// The points of a VTK point set (a vtkUnstructuredGrid or vtkPolyData) into f.points, its point

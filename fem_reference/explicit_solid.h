@@ -115,6 +115,7 @@
 #include "cases/scene.h"
 #include "fem_reference/fem_mpi.h"
 #include "fem_reference/q1_geometry.h"
+#include "parallel/output_piece.h"
 #include "materials/solid_material.h"
 #include "verification/manufactured.h"
 
@@ -259,6 +260,7 @@ class ExplicitSolid {
   /// This rank's share of a run on more than one MPI rank (fem_mpi.h; banner, "MPI"), else null:
   /// node loops run over its owned nodes, the element loop over its owned and ghost cells.
   std::shared_ptr<const FemDistribution<dim>> dist_;
+  std::shared_ptr<const parallel::OutputPiece> piece_;  ///< this rank's frame piece (with dist_)
 };
 
 /// Builds the node set, dispatches on the material once, runs, and returns the summary entry.

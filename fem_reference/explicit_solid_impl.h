@@ -292,8 +292,10 @@ ExplicitSolid<dim, Law>::ExplicitSolid(const Scene& scene, const NodeSet<dim>& n
   if (scene.manufactured.enabled) setup_manufactured();
   if (parallel::size() > 1) {  // banner, "MPI"
     if (mms_) throw CaseError(scene.file + ": [manufactured] runs on one MPI rank only");
-    dist_ = std::make_shared<const FemDistribution<dim>>(
-        make_fem_distribution<dim>(nodes, parallel::partition_node_set<dim>(nodes, parallel::size())));
+    const parallel::Partition part = parallel::partition_node_set<dim>(nodes, parallel::size());
+    dist_ = std::make_shared<const FemDistribution<dim>>(make_fem_distribution<dim>(nodes, part));
+    // Each rank writes its owned cells' piece of every frame (parallel/output_piece.h).
+    piece_ = parallel::make_output_piece<dim>(nodes, part, parallel::rank());
   }
 
   wave_speed_ = std::sqrt(law_.p_wave_modulus() / scene.material.density);
@@ -635,7 +637,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
   const std::size_t n = x.size(), nc = geom_.n_cells;
   const RunOptions opt = dist_ ? distributed_options(options) : options;
   io::make_directories(opt.out_dir);
-  RankRecorder<dim> rec(dist_ != nullptr, opt.out_dir, "fem", scene_, nodes_, mass);  // rank 0 writes
+  RankRecorder<dim> rec(dist_ != nullptr, opt.out_dir, "fem", scene_, nodes_, mass, piece_.get());  // rank_recorder.h
 
   // The SPH side's schedule (cases/run_loop.h): outputs land on whole steps.
   auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
@@ -674,8 +676,8 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
       mms_errors = manufactured_errors(qf);
       s.manufactured = &mms_errors;
     }
-    const auto F_nodes = project_to_nodes(qf.deformation_gradient);
-    const auto sigma_nodes = project_to_nodes(qf.cauchy_stress);
+    auto F_nodes = project_to_nodes(qf.deformation_gradient);
+    auto sigma_nodes = project_to_nodes(qf.cauchy_stress);
     std::vector<double> eps_nodes;
     s.deformation_gradient = &F_nodes;
     s.cauchy_stress = &sigma_nodes;
@@ -686,16 +688,21 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
       s.max_equivalent_plastic_strain =
           *std::max_element(qf.equivalent_plastic_strain.begin(), qf.equivalent_plastic_strain.end());
     }
-    if (dist_) {  // rank 0 records the owned values of every rank, in node order
-      const auto gx = gather_nodal(*dist_, x), gv = gather_nodal(*dist_, v);
-      const auto gF = gather_nodal(*dist_, F_nodes), gsigma = gather_nodal(*dist_, sigma_nodes);
-      s.x = &gx, s.v = &gv, s.deformation_gradient = &gF, s.cauchy_stress = &gsigma;
-      std::vector<double> geps;
+    if (dist_) {  // collective (rank_recorder.h): every rank writes its frame piece, rank 0 the row
+      // The piece's vertices owned elsewhere from their owners (the owned nodes' projections and
+      // x, v are current here); x and v of every node to rank 0 for the row's node-order sums.
+      // A non-owned node's x and v are read nowhere in the step but at ghost nodes, whose x is the
+      // owner's (update_ghosts), so filling them changes nothing.
+      piece_->fill(F_nodes.data());
+      piece_->fill(sigma_nodes.data());
+      piece_->fill(x.data());
+      piece_->fill(v.data());
       if constexpr (Law::has_history) {
-        geps = gather_nodal(*dist_, eps_nodes);
-        s.equivalent_plastic_strain = &geps;
+        piece_->fill(eps_nodes.data());
         s.max_equivalent_plastic_strain = parallel::max(s.max_equivalent_plastic_strain);
       }
+      const auto gx = gather_nodal(*dist_, x), gv = gather_nodal(*dist_, v);
+      if (rec.writes()) s.x = &gx, s.v = &gv;
       rec.record(s, true, last_frame);
       return;
     }

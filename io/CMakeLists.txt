@@ -18,4 +18,4 @@ add_custom_target(sphfem_build_info
 add_library(sphfem_io STATIC vtu_series.cpp atomic_file.cpp history.cpp solid_recorder.cpp run_info.cpp build_info.cpp checkpoint.cpp run_checkpoint.cpp)
 add_dependencies(sphfem_io sphfem_build_info)
 target_include_directories(sphfem_io PUBLIC ${PROJECT_SOURCE_DIR} PRIVATE ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(sphfem_io PUBLIC sphfem_cases fmt::fmt nlohmann_json::nlohmann_json PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+target_link_libraries(sphfem_io PUBLIC sphfem_cases sphfem_parallel fmt::fmt nlohmann_json::nlohmann_json PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)

@@ -41,9 +41,12 @@ Eigen::Vector3d to3(const Eigen::Matrix<double, dim, 1>& p)
 
 template <int dim>
 SolidRecorder<dim>::SolidRecorder(const std::string& out_dir, const std::string& solver, const Scene& scene,
-                                  const NodeSet<dim>& nodes, const std::vector<double>& mass)
+                                  const NodeSet<dim>& nodes, const std::vector<double>& mass,
+                                  const parallel::OutputPiece* piece)
     : scene_(scene),
       nodes_(nodes),
+      piece_(piece && piece->size() > 1 ? piece : nullptr),
+      writes_history_(!piece_ || piece_->rank() == 0),
       mass_(mass),
       dir_(out_dir + "/" + solver),
       tip_(tip_node<dim>(scene, nodes)),
@@ -66,8 +69,12 @@ SolidRecorder<dim>::SolidRecorder(const std::string& out_dir, const std::string&
   for (const auto& s : supports) supports_ += (supports_.empty() ? "" : " and ") + s;
   const auto& mat = scene.material;
   e_floor_ = 1e-12 * M * (mat.bulk_modulus + 4.0 / 3.0 * mat.shear_modulus) / mat.density;
-  cells_flat_.reserve(nodes.cells.size() * NodeSet<dim>::nodes_per_cell);
-  for (const auto& c : nodes.cells) cells_flat_.insert(cells_flat_.end(), c.begin(), c.end());
+  if (piece_) {
+    series_.set_pieces(piece_->rank(), piece_->size());  // the piece holds its cells
+  } else {
+    cells_flat_.reserve(nodes.cells.size() * NodeSet<dim>::nodes_per_cell);
+    for (const auto& c : nodes.cells) cells_flat_.insert(cells_flat_.end(), c.begin(), c.end());
+  }
   if (scene.geometry.shape == "box") {
     axis_x_ = scene.geometry.origin[0] + 0.5 * scene.geometry.size[0];
     axis_z_ = scene.geometry.origin[2] + 0.5 * scene.geometry.size[2];
@@ -85,6 +92,75 @@ SolidRecorder<dim>::SolidRecorder(const std::string& out_dir, const std::string&
 
 template <int dim>
 void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame, bool last_frame)
+{
+  if (writes_history_) record_row(s);
+  if (!frame) return;
+  if (writes_history_) history_.flush();
+  if (!scene_.output.vtu) return;
+  if (const double vi = scene_.output.vtu_interval; vi > 0.0 && !last_frame) {
+    // Output times are whole multiples of output.interval (both solvers); frames at multiples of vi.
+    const double k = s.time / vi;
+    if (std::abs(k - std::round(k)) > 1e-6) return;
+  }
+  // The frame's nodes: all, in id order, or (MPI) the piece's, increasing; k indexes the frame.
+  const auto& x = *s.x;
+  const auto& v = *s.v;
+  const std::size_t n = piece_ ? piece_->nodes().size() : x.size();
+  auto node = [&](std::size_t k) { return piece_ ? static_cast<std::size_t>(piece_->nodes()[k]) : k; };
+  Frame f;
+  f.points.resize(3 * n);
+  f.node_id.resize(n);
+  PointField disp{"displacement", 3, std::vector<double>(3 * n)};
+  PointField vel{"velocity", 3, std::vector<double>(3 * n)};
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t a = node(k);
+    const Eigen::Vector3d xa = to3<dim>(x[a]), ua = to3<dim>(x[a] - nodes_.X[a]), va = to3<dim>(v[a]);
+    for (int d = 0; d < 3; ++d) {
+      f.points[3 * k + d] = xa[d];
+      disp.values[3 * k + d] = ua[d];
+      vel.values[3 * k + d] = va[d];
+    }
+    f.node_id[k] = static_cast<std::int64_t>(a);
+  }
+  f.fields.push_back(std::move(disp));
+  f.fields.push_back(std::move(vel));
+  if (s.deformation_gradient) {
+    PointField Ff{"deformation_gradient", 9, std::vector<double>(9 * n)};
+    PointField J{"det_F", 1, std::vector<double>(n)};
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& Fa = (*s.deformation_gradient)[node(k)];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) Ff.values[9 * k + 3 * i + j] = Fa(i, j);
+      J.values[k] = Fa.determinant();
+    }
+    f.fields.push_back(std::move(Ff));
+    f.fields.push_back(std::move(J));
+  }
+  if (s.cauchy_stress) {
+    PointField sig{"cauchy_stress", 9, std::vector<double>(9 * n)};
+    PointField vm{"von_mises_stress", 1, std::vector<double>(n)};
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& S = (*s.cauchy_stress)[node(k)];
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) sig.values[9 * k + 3 * i + j] = S(i, j);
+      vm.values[k] = materials::von_mises(S);
+    }
+    f.fields.push_back(std::move(sig));
+    f.fields.push_back(std::move(vm));
+  }
+  if (s.equivalent_plastic_strain) {
+    PointField eps{"equivalent_plastic_strain", 1, std::vector<double>(n)};
+    for (std::size_t k = 0; k < n; ++k) eps.values[k] = (*s.equivalent_plastic_strain)[node(k)];
+    f.fields.push_back(std::move(eps));
+  }
+  f.nodes_per_cell = NodeSet<dim>::nodes_per_cell;
+  f.cells = piece_ ? &piece_->connectivity() : &cells_flat_;
+  if (piece_) f.cell_id = &piece_->cell_ids();
+  series_.write(s.time, f);
+}
+
+template <int dim>
+void SolidRecorder<dim>::record_row(const SolidState<dim>& s)
 {
   const auto& x = *s.x;
   const auto& v = *s.v;
@@ -164,60 +240,6 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame, bool last_
                            e.stress_scale});
   }
   history_.add_row(row);
-
-  if (!frame) return;
-  history_.flush();
-  if (!scene_.output.vtu) return;
-  if (const double vi = scene_.output.vtu_interval; vi > 0.0 && !last_frame) {
-    // Output times are whole multiples of output.interval (both solvers); frames at multiples of vi.
-    const double k = s.time / vi;
-    if (std::abs(k - std::round(k)) > 1e-6) return;
-  }
-  Frame f;
-  f.points.resize(3 * n);
-  f.node_id.resize(n);
-  PointField disp{"displacement", 3, std::vector<double>(3 * n)};
-  PointField vel{"velocity", 3, std::vector<double>(3 * n)};
-  for (std::size_t a = 0; a < n; ++a) {
-    const Eigen::Vector3d xa = to3<dim>(x[a]), ua = to3<dim>(x[a] - nodes_.X[a]), va = to3<dim>(v[a]);
-    for (int d = 0; d < 3; ++d) {
-      f.points[3 * a + d] = xa[d];
-      disp.values[3 * a + d] = ua[d];
-      vel.values[3 * a + d] = va[d];
-    }
-    f.node_id[a] = static_cast<std::int64_t>(a);
-  }
-  f.fields.push_back(std::move(disp));
-  f.fields.push_back(std::move(vel));
-  if (s.deformation_gradient) {
-    PointField Ff{"deformation_gradient", 9, std::vector<double>(9 * n)};
-    PointField J{"det_F", 1, std::vector<double>(n)};
-    for (std::size_t a = 0; a < n; ++a) {
-      const auto& Fa = (*s.deformation_gradient)[a];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) Ff.values[9 * a + 3 * i + j] = Fa(i, j);
-      J.values[a] = Fa.determinant();
-    }
-    f.fields.push_back(std::move(Ff));
-    f.fields.push_back(std::move(J));
-  }
-  if (s.cauchy_stress) {
-    PointField sig{"cauchy_stress", 9, std::vector<double>(9 * n)};
-    PointField vm{"von_mises_stress", 1, std::vector<double>(n)};
-    for (std::size_t a = 0; a < n; ++a) {
-      const auto& S = (*s.cauchy_stress)[a];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) sig.values[9 * a + 3 * i + j] = S(i, j);
-      vm.values[a] = materials::von_mises(S);
-    }
-    f.fields.push_back(std::move(sig));
-    f.fields.push_back(std::move(vm));
-  }
-  if (s.equivalent_plastic_strain)
-    f.fields.push_back({"equivalent_plastic_strain", 1, *s.equivalent_plastic_strain});
-  f.nodes_per_cell = NodeSet<dim>::nodes_per_cell;
-  f.cells = &cells_flat_;
-  series_.write(s.time, f);
 }
 
 Eigen::Vector3d support_reaction_impulse(const Eigen::Vector3d& p, const Eigen::Vector3d& p0, double mass,
@@ -267,7 +289,7 @@ void SolidRecorder<dim>::checkpoint(StateArchive& ar)
   for (std::size_t i = 0; i < values.size(); ++i) *scalars[i] = values[i];
   ar.field("recorder.last_step", last_step_);
   ar.field("recorder.mms_errors", mms_errors_);
-  if (!ar.saving()) history_.flush();
+  if (!ar.saving()) flush();  // rank 0 of a partitioned run only
 }
 
 template <int dim>

@@ -30,6 +30,12 @@
 //                                  points, when it passes one); 0 for elastic laws
 // VTU frames are written every output.vtu_interval (every history row when 0).
 //
+// Under MPI (a parallel::OutputPiece of more than one rank, issue 14 item 3) the recorder lives on
+// every rank: each writes its piece of every frame (its owned cells and their vertices, read from
+// the state's node-indexed arrays at the piece's nodes only, io/vtu_series.h), and rank 0 alone
+// the history rows, history.csv and the summary, from the x and v of every node (gathered to it by
+// the solver: the momentum and energy sums run in node order, as on one rank).
+//
 // Manufactured runs (scene.manufactured.enabled, verification/manufactured.h) add the error norms
 // against phi to every row (mms_* columns) and, at the last row, a "manufactured" block to the summary.
 #pragma once
@@ -46,6 +52,7 @@
 #include "io/history.h"
 #include "io/vtu_series.h"
 #include "materials/tensor.h"
+#include "parallel/output_piece.h"
 #include "verification/manufactured.h"
 
 namespace sphfem::io {
@@ -89,14 +96,23 @@ class SolidRecorder {
  public:
   using Point = Eigen::Matrix<double, dim, 1>;
   /// `solver` is "sph" or "fem"; writes under out_dir/solver/.
+  /// `piece` (MPI, more than one rank): this rank's piece of the frames (kept by the caller);
+  /// null or one rank: the serial recorder.
   SolidRecorder(const std::string& out_dir, const std::string& solver, const Scene& scene, const NodeSet<dim>& nodes,
-                const std::vector<double>& mass);
+                const std::vector<double>& mass, const parallel::OutputPiece* piece = nullptr);
 
   /// Appends a history row (and a VTU frame when `frame` and output.vtu, at multiples of
-  /// output.vtu_interval, or whatever the time when `last_frame`: the run ends here).
+  /// output.vtu_interval, or whatever the time when `last_frame`: the run ends here). With pieces:
+  /// collective; on rank 0 s.x and s.v hold every node, on every rank the state's arrays hold at
+  /// least the piece's nodes; the row is rank 0's only.
   void record(const SolidState<dim>& s, bool frame, bool last_frame = false);
-  /// Flushes history.csv (atomically).
-  void flush() const { history_.flush(); }
+  /// Flushes history.csv (atomically; rank 0 of a partitioned run).
+  void flush() const
+  {
+    if (writes_history_) history_.flush();
+  }
+  /// Whether this recorder writes history.csv and the summary (not a rank > 0 of a partitioned run).
+  bool writes_history() const { return writes_history_; }
   /// Saves or restores the recorder: rows and frames so far, the reference values and running maxima
   /// of the diagnostics (io/checkpoint.h). A restore rewrites history.csv and the .pvd to the rows and
   /// frames of the checkpoint.
@@ -124,8 +140,11 @@ class SolidRecorder {
   nlohmann::json summary_fields() const;
 
  private:
+  void record_row(const SolidState<dim>& s);
   const Scene& scene_;
   const NodeSet<dim>& nodes_;
+  const parallel::OutputPiece* piece_ = nullptr;  ///< set with more than one rank
+  bool writes_history_ = true;
   std::vector<double> mass_;
   std::string dir_;
   std::size_t tip_;

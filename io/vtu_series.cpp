@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 #include <vtkCellArray.h>
+#include <vtkCellData.h>
 #include <vtkDoubleArray.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
@@ -15,6 +16,7 @@
 
 #include "io/atomic_file.h"
 #include "io/checkpoint.h"
+#include "parallel/collectives.h"
 
 namespace sphfem::io {
 
@@ -47,6 +49,16 @@ void write_vtu(const std::string& path, const Frame& f)
     for (vtkIdType i = 0; i < n; ++i) grid->InsertNextCell(VTK_VERTEX, 1, &i);
   }
 
+  if (f.cell_id) {
+    if (static_cast<vtkIdType>(f.cell_id->size()) != grid->GetNumberOfCells())
+      throw std::logic_error("write_vtu: cell_id has the wrong size");
+    vtkNew<vtkTypeInt64Array> cid;
+    cid->SetName("cell_id");
+    cid->SetNumberOfTuples(grid->GetNumberOfCells());
+    for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c) cid->SetValue(c, (*f.cell_id)[c]);
+    grid->GetCellData()->AddArray(cid);
+  }
+
   vtkNew<vtkTypeInt64Array> id;
   id->SetName("node_id");
   id->SetNumberOfTuples(n);
@@ -75,18 +87,57 @@ void write_vtu(const std::string& path, const Frame& f)
     throw std::runtime_error(fmt::format("cannot rename '{}' to '{}'", tmp, path));
 }
 
+std::string pvtu_text(const Frame& f, const std::vector<std::string>& pieces)
+{
+  // The types write_vtu gives its arrays: Float64 points and fields, Int64 node_id and cell_id.
+  std::string t =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PUnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\" "
+      "header_type=\"UInt64\">\n  <PUnstructuredGrid GhostLevel=\"0\">\n    <PPointData>\n"
+      "      <PDataArray type=\"Int64\" Name=\"node_id\"/>\n";
+  for (const auto& field : f.fields)
+    t += fmt::format("      <PDataArray type=\"Float64\" Name=\"{}\" NumberOfComponents=\"{}\"/>\n", field.name,
+                     field.components);
+  t += "    </PPointData>\n";
+  if (f.cell_id) t += "    <PCellData>\n      <PDataArray type=\"Int64\" Name=\"cell_id\"/>\n    </PCellData>\n";
+  t += "    <PPoints>\n      <PDataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+  for (const auto& p : pieces) t += fmt::format("    <Piece Source=\"{}\"/>\n", p);
+  t += "  </PUnstructuredGrid>\n</VTKFile>\n";
+  return t;
+}
+
 VtuSeries::VtuSeries(std::string directory, std::string prefix)
     : directory_(std::move(directory)), prefix_(std::move(prefix))
 {
   make_directories(directory_);
 }
 
+void VtuSeries::set_pieces(int rank, int size)
+{
+  rank_ = rank;
+  size_ = size;
+}
+
 void VtuSeries::write(double time, const Frame& frame)
 {
-  const std::string file = fmt::format("{}_{:05d}.vtu", prefix_, times_.size());
-  write_vtu(directory_ + "/" + file, frame);
+  const std::string stem = fmt::format("{}_{:05d}", prefix_, times_.size());
+  if (size_ <= 1) {  // one rank: the serial frame
+    const std::string file = stem + ".vtu";
+    write_vtu(directory_ + "/" + file, frame);
+    times_.push_back(time);
+    files_.push_back(file);
+    write_collection();
+    return;
+  }
+  write_vtu(fmt::format("{}/{}_{}.vtu", directory_, stem, rank_), frame);
+  // Every piece is in place before the .pvtu names it (parallel::all is a barrier; the renames
+  // happened before each rank entered it).
+  if (!parallel::all(true)) throw std::logic_error("VtuSeries::write: the barrier failed");
   times_.push_back(time);
-  files_.push_back(file);
+  files_.push_back(stem + ".pvtu");
+  if (rank_ != 0) return;
+  std::vector<std::string> pieces;
+  for (int r = 0; r < size_; ++r) pieces.push_back(fmt::format("{}_{}.vtu", stem, r));
+  write_text_atomic(directory_ + "/" + files_.back(), pvtu_text(frame, pieces));
   write_collection();
 }
 
@@ -107,7 +158,7 @@ void VtuSeries::checkpoint(StateArchive& ar)
   ar.field("series.files", files_);
   // A restart drops the frames written after the checkpoint from the collection (their files are
   // overwritten as the series reaches them again).
-  if (!ar.saving() && !times_.empty()) write_collection();
+  if (!ar.saving() && !times_.empty() && rank_ == 0) write_collection();
 }
 
 }  // namespace sphfem::io

@@ -1,6 +1,6 @@
 # MPI session and the node-set partition shared by both solvers (issue 14). Without MPI
 # (-DSPHFEM_WITH_MPI=OFF or none found) the library still builds and answers for one rank.
-add_library(sphfem_parallel STATIC mpi_env.cpp partition.cpp collectives.cpp halo.cpp)
+add_library(sphfem_parallel STATIC mpi_env.cpp partition.cpp collectives.cpp halo.cpp output_piece.cpp)
 target_include_directories(sphfem_parallel PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(sphfem_parallel PUBLIC sphfem_cases fmt::fmt)
 if(SPHFEM_HAVE_MPI)

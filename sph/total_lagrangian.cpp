@@ -461,6 +461,7 @@ void TotalLagrangianSolid<dim, Law>::setup_distributed()
   // halo from the full reference rows, without communication.
   const parallel::Partition part = parallel::partition_node_set<dim>(nodes_, parallel::size());
   halo_ = std::make_shared<parallel::Halo>(grad_.rows.offset, grad_.rows.index, part.node_owner, parallel::rank());
+  piece_ = parallel::make_output_piece<dim>(nodes_, part, parallel::rank());  // each rank's frame piece
 }
 
 template <int dim, class Law>
@@ -620,6 +621,48 @@ void TotalLagrangianSolid<dim, Law>::gather_to_root()
 }
 
 template <int dim, class Law>
+std::pair<double, double> TotalLagrangianSolid<dim, Law>::exchange_outputs()
+{
+  // The frame piece's vertices owned elsewhere: copied from their owners (bitwise their values).
+  // Writing them here is safe for the step as in gather_to_root: a non-owned particle's x, v, F and
+  // history are read nowhere in it.
+  piece_->fill(x.data());
+  piece_->fill(v.data());
+  piece_->fill(F.data());
+  if constexpr (Law::has_history) piece_->fill(history_.data());
+  // Rank 0's history rows: x, v and the energy density of every particle, one record each (rank 0
+  // then sums V_a W_a in node order, the loop of strain_energy()).
+  const std::vector<std::int32_t>& owned = halo_->owned();
+  constexpr std::size_t rec = 2 * sizeof(Point) + sizeof(double);
+  std::vector<unsigned char> mine(owned.size() * rec);
+  double eps_max = 0.0;
+  for (std::size_t i = 0; i < owned.size(); ++i) {
+    unsigned char* o = mine.data() + i * rec;
+    const std::size_t a = static_cast<std::size_t>(owned[i]);
+    const double w = committed_response(a).energy_density;
+    std::memcpy(o, &x[a], sizeof(Point));
+    std::memcpy(o + sizeof(Point), &v[a], sizeof(Point));
+    std::memcpy(o + 2 * sizeof(Point), &w, sizeof(double));
+    if constexpr (Law::has_history) eps_max = std::max(eps_max, history_[a].equivalent_plastic_strain);
+  }
+  eps_max = parallel::max(eps_max);
+  const std::vector<unsigned char> all = parallel::gather_owned_bytes(owned, mine.data(), rec, x.size(), 0);
+  if (all.empty()) return {0.0, eps_max};  // not rank 0
+  const std::size_t n = x.size();
+  std::vector<double> W(n);
+  for (std::size_t a = 0; a < n; ++a) {
+    const unsigned char* o = all.data() + a * rec;
+    std::memcpy(static_cast<void*>(&x[a]), o, sizeof(Point));
+    std::memcpy(static_cast<void*>(&v[a]), o + sizeof(Point), sizeof(Point));
+    std::memcpy(&W[a], o + 2 * sizeof(Point), sizeof(double));
+  }
+  double energy = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : energy)
+  for (std::size_t a = 0; a < n; ++a) energy += nodes_.volume[a] * W[a];  // strain_energy()'s loop
+  return {energy, eps_max};
+}
+
+template <int dim, class Law>
 RunOptions TotalLagrangianSolid<dim, Law>::distributed_options(const RunOptions& options)
 {
   RunOptions opt = options;
@@ -734,17 +777,17 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   const std::size_t n = x.size();
-  // Under MPI (halo_) rank 0 alone holds the recorder and writes, from the state gathered to it at
-  // every output (gather_to_root), so the files are those of a one-rank run; the run loop of every
-  // rank reads rank 0's figures (parallel/root_figures.h).
+  // Under MPI (halo_) every rank holds a recorder and writes its piece of each frame
+  // (parallel/output_piece.h); rank 0's alone writes history.csv and the summary, from x and v of
+  // every particle gathered to it at each output (exchange_outputs), so history and summary are
+  // those of a one-rank run; the run loop of every rank reads rank 0's figures
+  // (parallel/root_figures.h).
   const bool distributed = static_cast<bool>(halo_);
   const RunOptions opt = distributed_options(options);
   std::optional<io::SolidRecorder<dim>> recorder;
-  if (parallel::rank() == 0) {
-    io::make_directories(opt.out_dir);
-    recorder.emplace(opt.out_dir, "sph", scene_, nodes_, mass);
-  }
-  io::SolidRecorder<dim>* rec = recorder ? &*recorder : nullptr;
+  io::make_directories(opt.out_dir);
+  recorder.emplace(opt.out_dir, "sph", scene_, nodes_, mass, piece_.get());
+  io::SolidRecorder<dim>* rec = recorder->writes_history() ? &*recorder : nullptr;  // rank 0's
   parallel::RootRecorderFigures figures;
   auto sched = StepSchedule::make(dt_, scene_.output.interval, scene_.time.end, opt.max_steps);
   sched.energy_check = !mms_;
@@ -775,17 +818,34 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
         accelerations();
       });
   auto record_state = [&](io::SolidRecorder<dim>& r, long step, double t, bool last_frame, double dissipation) {
-    auto s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), dissipation);
-    const auto F3 = deformation_gradient3();
-    const auto sigma = cauchy_stress();
+    std::vector<Mat3> F3, sigma;
     std::vector<double> eps;
+    io::SolidState<dim> s;
+    if (distributed) {  // collective; the frame's fields at the piece's particles only
+      const auto [energy, eps_max] = exchange_outputs();
+      s = io::SolidState<dim>::at(step, t, x, v, energy, dissipation);
+      s.max_equivalent_plastic_strain = eps_max;
+      F3.assign(n, Mat3::Zero());
+      sigma.assign(n, Mat3::Zero());
+      if constexpr (Law::has_history) eps.assign(n, 0.0);
+      for (const std::int32_t b : piece_->nodes()) {
+        const std::size_t a = static_cast<std::size_t>(b);
+        F3[a] = materials::embed_plane_strain<dim>(F[a]);
+        sigma[a] = materials::cauchy_from_piola(committed_response(a).P, F3[a]);  // cauchy_stress()
+        if constexpr (Law::has_history) eps[a] = history_[a].equivalent_plastic_strain;
+      }
+    } else {
+      s = io::SolidState<dim>::at(step, t, x, v, strain_energy(), dissipation);
+      F3 = deformation_gradient3();
+      sigma = cauchy_stress();
+      if constexpr (Law::has_history) {
+        eps.resize(n);
+        for (std::size_t a = 0; a < n; ++a) eps[a] = history_[a].equivalent_plastic_strain;
+      }
+    }
     s.deformation_gradient = &F3;
     s.cauchy_stress = &sigma;
-    if constexpr (Law::has_history) {
-      eps.resize(n);
-      for (std::size_t a = 0; a < n; ++a) eps[a] = history_[a].equivalent_plastic_strain;
-      s.equivalent_plastic_strain = &eps;
-    }
+    if constexpr (Law::has_history) s.equivalent_plastic_strain = &eps;
     mms::Errors errors;
     if (mms_) {
       errors = manufactured_errors();
@@ -794,12 +854,9 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
     r.record(s, true, last_frame);
   };
   auto write = [&](long step, double t, bool last_frame) {
-    double dissipation = plastic_dissipation_;
-    if (distributed) {  // collective: every rank's owned state to rank 0, the dissipation summed
-      gather_to_root();
-      dissipation = parallel::sum(plastic_dissipation_);
-    }
-    if (rec) record_state(*rec, step, t, last_frame, dissipation);
+    // Collective under MPI: the dissipation summed, the outputs exchanged (record_state).
+    const double dissipation = distributed ? parallel::sum(plastic_dissipation_) : plastic_dissipation_;
+    record_state(*recorder, step, t, last_frame, dissipation);
     if (distributed) figures.update(rec);
   };
   const auto t_setup = clock::now();

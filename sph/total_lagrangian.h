@@ -40,6 +40,7 @@ class StateArchive;
 }
 namespace sphfem::parallel {
 class Halo;
+class OutputPiece;
 }
 
 namespace sphfem::sph {
@@ -165,6 +166,11 @@ class TotalLagrangianSolid {
   void start_distributed();
   /// Collective: the owned x, v, F and history of every rank into rank 0's arrays (outputs).
   void gather_to_root();
+  /// Collective, at an output (issue 14 item 3; parallel/output_piece.h): x, v, F and history of
+  /// the piece's vertices from their owners, and x, v of every particle into rank 0's arrays (the
+  /// history rows). Returns the strain energy (rank 0: the node-order sum strain_energy() gives on
+  /// one rank, from every owner's energy densities) and the largest plastic strain (all ranks).
+  std::pair<double, double> exchange_outputs();
   /// The options of a distributed run (refuses checkpoints; rank 0 alone prints; the agreed signal).
   RunOptions distributed_options(const RunOptions& options);
 
@@ -194,6 +200,7 @@ class TotalLagrangianSolid {
   std::vector<std::int32_t> mms_driven_;            ///< driven particles (acc zeroed)
   double time_ = 0.0;                               ///< time of x (and of the last accelerations())
   std::shared_ptr<parallel::Halo> halo_;            ///< only under MPI with more than one rank
+  std::shared_ptr<parallel::OutputPiece> piece_;    ///< this rank's frame piece (with halo_)
   /// The stop signal all ranks agreed on (a max-reduction every step) and the flag it reduces.
   volatile std::sig_atomic_t agreed_signal_ = 0;
   const volatile std::sig_atomic_t* signal_source_ = nullptr;

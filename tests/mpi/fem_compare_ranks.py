@@ -2,9 +2,11 @@
 """Compares an FE run on N MPI ranks with the 1-rank run of the same case (issue 14 item 4;
 tests/mpi/fem_mpi.cmake). Prints the identity-table row and exits 1 on a departure.
 
-Bitwise: every VTU frame (raw appended doubles: positions, displacement, velocity, the projected
-F, Cauchy stress and plastic strain, node_id), every history.csv column except the three energy
-sums, and every summary.json value except timings, host, MPI description and the energy keys.
+Bitwise: every VTU frame (positions, displacement, velocity, the projected F, Cauchy stress and
+plastic strain, node_id, cells), the partitioned run's .pvtu frames merged from their pieces by the
+compare reader (compare/series.h, through mpi_frames_equal: series_equal.h), every history.csv
+column except the three energy sums, and every summary.json value except timings, host, MPI
+description and the energy keys.
 
 Energies: the strain energy and the plastic dissipation are sums over cells, which a partitioned
 run adds in another order (per rank, then over ranks). For n terms of one sign each order's sum
@@ -20,6 +22,7 @@ import json
 import math
 import os
 import re
+import subprocess
 import sys
 
 U = 2.0 ** -53
@@ -33,21 +36,19 @@ def load_history(path):
     return rows[0], rows[1:]
 
 
-def main(ref, run):
+def main(ref, run, frames_equal):
     failures = []
     s_ref = json.load(open(os.path.join(ref, "summary.json")))["fem"]
     s_run = json.load(open(os.path.join(run, "summary.json")))["fem"]
     tol = 2.0 * (s_ref["n_elements"] + s_ref["n_steps"]) * U
     max_rel = 0.0  # the identity table's number: max relative difference of any compared value
 
-    # VTU frames: byte for byte.
-    fr_ref, fr_run = os.path.join(ref, "fem", "frames"), os.path.join(run, "fem", "frames")
-    frames = sorted(f for f in os.listdir(fr_ref) if f.endswith(".vtu"))
-    if sorted(f for f in os.listdir(fr_run) if f.endswith(".vtu")) != frames:
-        failures.append("the frame files differ in name or number")
-    for f in frames:
-        if open(os.path.join(fr_ref, f), "rb").read() != open(os.path.join(fr_run, f), "rb").read():
-            failures.append(f"frame {f} differs")
+    # VTU frames: bit for bit through the compare reader (the run's pieces merged).
+    frames = sorted(f for f in os.listdir(os.path.join(ref, "fem", "frames")) if f.endswith(".vtu"))
+    check = subprocess.run([frames_equal, ref, run, "fem"], capture_output=True, text=True)
+    print(check.stdout.strip(), check.stderr.strip())
+    if check.returncode != 0:
+        failures.append(f"frames: {check.stdout.strip()} {check.stderr.strip()}")
 
     # history.csv
     head_ref, rows_ref = load_history(os.path.join(ref, "fem", "history.csv"))
@@ -96,6 +97,6 @@ def main(ref, run):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: fem_compare_ranks.py REF_RUN_DIR RUN_DIR")
-    sys.exit(main(sys.argv[1], sys.argv[2]))
+    if len(sys.argv) != 4:
+        sys.exit("usage: fem_compare_ranks.py REF_RUN_DIR RUN_DIR MPI_FRAMES_EQUAL")
+    sys.exit(main(sys.argv[1], sys.argv[2], sys.argv[3]))

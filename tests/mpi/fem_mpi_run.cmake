@@ -1,6 +1,7 @@
 # One FE identity check under mpirun (issue 14 item 4), run by ctest (fem_mpi_tests.cmake):
 #   cmake -DEXE=sphfem -DMPIEXEC=mpirun -DPYTHON=python3 -DCOMPARE=fem_compare_ranks.py -DCASE=case.toml
-#         "-DSETS=key=value@key=value..." -DRANKS=2 -DWORKDIR=dir -P fem_mpi_run.cmake
+#         "-DSETS=key=value@key=value..." -DRANKS=2 -DWORKDIR=dir -DFRAMES_EQUAL=mpi_frames_equal
+#         -P fem_mpi_run.cmake
 # runs the case with --solver fem on RANKS ranks into WORKDIR/ranksN; RANKS=1 is the reference (the
 # fixture of the others), RANKS > 1 is compared with it by fem_compare_ranks.py (bitwise; energies
 # within their derived bound).
@@ -38,7 +39,7 @@ _run(${RANKS} ${WORKDIR}/ranks${RANKS})
 if(RANKS EQUAL 1)
   return()
 endif()
-execute_process(COMMAND ${PYTHON} ${COMPARE} ${WORKDIR}/ranks1 ${WORKDIR}/ranks${RANKS} RESULT_VARIABLE rc)
+execute_process(COMMAND ${PYTHON} ${COMPARE} ${WORKDIR}/ranks1 ${WORKDIR}/ranks${RANKS} ${FRAMES_EQUAL} RESULT_VARIABLE rc)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the ${RANKS}-rank FE run departs from the 1-rank run (above)")
 endif()

@@ -19,7 +19,7 @@ if(SPHFEM_MPIEXEC AND SPHFEM_PYTHON3)
       add_test(NAME mpi.fem_${_name}_ranks${_n}
                COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:sphfem> -DMPIEXEC=${SPHFEM_MPIEXEC}
                        -DPYTHON=${SPHFEM_PYTHON3} -DCOMPARE=${CMAKE_CURRENT_LIST_DIR}/fem_compare_ranks.py
-                       -DCASE=${_case} -DSETS=${_sets} -DRANKS=${_n}
+                       -DCASE=${_case} -DSETS=${_sets} -DRANKS=${_n} -DFRAMES_EQUAL=$<TARGET_FILE:mpi_frames_equal>
                        -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}/mpi_fem_${_name}
                        -P ${CMAKE_CURRENT_LIST_DIR}/fem_mpi_run.cmake)
       set_tests_properties(mpi.fem_${_name}_ranks${_n} PROPERTIES LABELS mpi RUN_SERIAL TRUE)

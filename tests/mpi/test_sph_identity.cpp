@@ -22,6 +22,7 @@
 #include <gtest/gtest.h>
 
 #include "mpi_run.h"
+#include "series_equal.h"
 
 using namespace sphfem;
 using namespace sphfem::mpitest;
@@ -114,10 +115,16 @@ Differences compare_runs(const std::string& ref, const std::string& run, const T
         EXPECT_EQ(x, y) << run << ": history " << ta.columns[c] << " row " << r << " differs from the serial run";
       }
     }
-  // VTU frames (x, v, F, Cauchy stress, eps_p per node) and the .pvd: byte for byte.
-  for (const auto& e : std::filesystem::directory_iterator(ref + "/sph/frames")) {
-    const std::string other = run + "/sph/frames/" + e.path().filename().string();
-    EXPECT_TRUE(read_text(e.path().string()) == read_text(other)) << other << " differs from the serial frame";
+  // VTU frames (x, v, F, Cauchy stress, eps_p per node) and the .pvd: on one rank byte for byte the
+  // serial files; on more, each frame's pieces (.pvtu, io/vtu_series.h) merged by the compare reader
+  // are the serial frame bit for bit (series_equal.h).
+  if (ranks == 1) {
+    for (const auto& e : std::filesystem::directory_iterator(ref + "/sph/frames")) {
+      const std::string other = run + "/sph/frames/" + e.path().filename().string();
+      EXPECT_TRUE(read_text(e.path().string()) == read_text(other)) << other << " differs from the serial frame";
+    }
+  } else {
+    EXPECT_EQ(series_difference(ref, run, "sph"), "") << run;
   }
   EXPECT_TRUE(read_text(ref + "/case.resolved.toml") == read_text(run + "/case.resolved.toml"));
   return out;
