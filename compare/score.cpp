@@ -50,11 +50,15 @@ Frame read_vtk_points(const std::string& path, double time, const std::string& i
   if (!fs::exists(path)) throw ScoreInputError(fmt::format("{}: no such file", path));
   if (ends_with(path, ".pvtu")) {  // a partitioned sphfem frame (io/vtu_series.h): its pieces merged
     if (time < 0) throw ScoreInputError(fmt::format("{}: a .pvtu frame is read through its .pvd (the times)", path));
+    Frame f;
     try {
-      return read_vtu(path, time);
+      f = read_vtu(path, time);
     } catch (const CompareError& e) {
       throw ScoreInputError(e.what());
     }
+    f.cells.clear();  // what a .vtu gives here: points, ids and point arrays (particles, no mesh)
+    f.nodes_per_cell = 0;
+    return f;
   }
   vtkPointSet* ps = nullptr;
   vtkNew<vtkXMLUnstructuredGridReader> ug;

@@ -8,6 +8,8 @@
 //     interface once) is the 1-rank frame in every bit (series_equal.h);
 //   - `sphfem compare` of the 2-rank run against the 1-rank run reports zero difference (centreline,
 //     tip history and every field's L2 and Linf, the expectation being that the frames are the same);
+//   - `sphfem score` of the 2-rank run (its series as RESULTS and as the reference) gives the serial
+//     run's scalars bit for bit;
 //   - a missing piece makes `sphfem compare` exit 2 naming the piece's file.
 #pragma once
 
@@ -75,6 +77,21 @@ inline void check_partitioned_frames(const std::string& solver)
     EXPECT_EQ(f.at("l2_abs").get<double>(), 0.0) << f;
     EXPECT_EQ(f.at("linf_abs").get<double>(), 0.0) << f;
   }
+
+  // sphfem score: the 2-rank run's series as RESULTS and as the reference run scores what the serial
+  // run's does, every scalar in every bit.
+  auto score = [&](const std::string& run) {
+    const std::string out = run + "_score";
+    const std::string args = fmt::format("score oscillating_cylinder {0}/{1}/frames/{1}.pvd --reference {0} "
+                                         "--reference-solver {1} --out {2}",
+                                         run, solver, out);
+    EXPECT_EQ(run_sphfem(0, args, out + ".log"), 0) << read_text(out + ".log");
+    return nlohmann::json::parse(read_text(out + "/score.json"));
+  };
+  const auto score_serial = score(ref), score_two = score(two);
+  ASSERT_FALSE(score_serial.at("scalars").empty());
+  EXPECT_EQ(score_two.at("scalars"), score_serial.at("scalars"));
+  EXPECT_EQ(score_two.at("particles"), score_serial.at("particles"));
 
   // A piece missing: exit 2 (bad input), the message naming it. Frame 0 is read by every comparison
   // (the reference positions).
