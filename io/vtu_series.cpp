@@ -119,19 +119,23 @@ void VtuSeries::set_pieces(int rank, int size)
 
 void VtuSeries::write(double time, const Frame& frame)
 {
-  const std::string stem = fmt::format("{}_{:05d}", prefix_, times_.size());
   if (size_ <= 1) {  // one rank: the serial frame
-    const std::string file = stem + ".vtu";
+    const std::string file = fmt::format("{}_{:05d}.vtu", prefix_, times_.size());
     write_vtu(directory_ + "/" + file, frame);
     times_.push_back(time);
     files_.push_back(file);
     write_collection();
     return;
   }
+  // The frame number is rank 0's on every rank (a restart may restore rank 0's series alone).
+  const auto index = static_cast<std::size_t>(parallel::broadcast(static_cast<double>(times_.size()), 0));
+  times_.resize(index);
+  files_.resize(index);
+  const std::string stem = fmt::format("{}_{:05d}", prefix_, index);
   write_vtu(fmt::format("{}/{}_{}.vtu", directory_, stem, rank_), frame);
-  // Every piece is in place before the .pvtu names it (parallel::all is a barrier; the renames
-  // happened before each rank entered it).
-  if (!parallel::all(true)) throw std::logic_error("VtuSeries::write: the barrier failed");
+  // Every piece is in place before the .pvtu names it: parallel::all is a barrier, and each rank
+  // renamed its piece into place before entering it.
+  parallel::all(true);
   times_.push_back(time);
   files_.push_back(stem + ".pvtu");
   if (rank_ != 0) return;
