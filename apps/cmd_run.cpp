@@ -159,7 +159,7 @@ void run(RunArgs& a)
   opt.checkpoint_interval = a.checkpoint_interval >= 0.0 ? a.checkpoint_interval : scene.output.checkpoint_interval;
   opt.interrupt = &g_interrupt;
   if (a.threads > 0) omp_set_num_threads(a.threads);
-  if (parallel::rank() == 0) {  // under MPI rank 0 alone writes (issue 14 item 3)
+  if (parallel::rank() == 0) {  // once under MPI (issue 14 item 3; every rank writes its frame pieces)
     io::make_directories(opt.out_dir);
     io::write_resolved_case(opt.out_dir, scene);
   }

@@ -1,7 +1,8 @@
 // The figures of rank 0's recorder that every rank's run loop reads (issue 14 item 3).
 //
-// Under MPI only rank 0 holds a recorder (io::SolidRecorder writes history.csv, the frames and the
-// summary from the state gathered there), but the run loop (cases/run_loop.h) stops every rank on
+// Under MPI only rank 0's recorder writes history rows (io::SolidRecorder writes history.csv and the
+// summary from the x, v gathered there; every rank its frame piece), but the run loop
+// (cases/run_loop.h) stops every rank on
 // the recorder's energy blow-up check and prints its progress from the recorder's figures. This
 // stands in for the recorder on every rank: after each output, rank 0's energy error, total,
 // initial and kinetic energy are broadcast, so every rank takes the same decision at the same step.
