@@ -116,6 +116,7 @@
 #include "cases/scene.h"
 #include "fem_reference/fem_mpi.h"
 #include "fem_reference/q1_geometry.h"
+#include "parallel/output_piece.h"
 #include "materials/solid_material.h"
 #include "verification/manufactured.h"
 
@@ -270,6 +271,7 @@ class ExplicitSolid {
   const volatile std::sig_atomic_t* signal_source_ = nullptr;
   std::vector<double> strain_energy_shares_, dissipation_shares_;
   std::vector<long> projection_shares_;
+  std::shared_ptr<const parallel::OutputPiece> piece_;  ///< this rank's frame piece (with dist_)
 };
 
 /// Builds the node set, dispatches on the material once, runs, and returns the summary entry.

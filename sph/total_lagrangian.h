@@ -40,6 +40,7 @@ class StateArchive;
 }
 namespace sphfem::parallel {
 class Halo;
+class OutputPiece;
 }
 
 namespace sphfem::sph {
@@ -166,8 +167,13 @@ class TotalLagrangianSolid {
   void exchange_hourglass_fields();
   /// The initial F, stress and accelerations over the owned rows (the serial run's start()).
   void start_distributed();
-  /// Collective: the owned x, v, F and history of every rank into rank 0's arrays (outputs).
+  /// Collective: the owned x, v, F and history of every rank into rank 0's arrays (checkpoints).
   void gather_to_root();
+  /// Collective, at an output (issue 14 item 3; parallel/output_piece.h): x, v, F and history of
+  /// the piece's vertices from their owners, and x, v of every particle into rank 0's arrays (the
+  /// history rows). Returns the strain energy (rank 0: the node-order sum strain_energy() gives on
+  /// one rank, from every owner's energy densities) and the largest plastic strain (all ranks).
+  std::pair<double, double> exchange_outputs();
   /// The options of a distributed run (rank 0 alone prints; the agreed signal).
   RunOptions distributed_options(const RunOptions& options);
   /// Collective, before rank 0 writes a checkpoint (total_lagrangian_checkpoint.cpp): what
@@ -201,6 +207,7 @@ class TotalLagrangianSolid {
   double time_ = 0.0;                               ///< time of x (and of the last accelerations())
   std::shared_ptr<parallel::Halo> halo_;            ///< only under MPI with more than one rank
   std::vector<double> dissipation_shares_;          ///< every rank's plastic_dissipation_ (rank 0, at a checkpoint)
+  std::shared_ptr<parallel::OutputPiece> piece_;    ///< this rank's frame piece (with halo_)
   /// The stop signal all ranks agreed on (a max-reduction every step) and the flag it reduces.
   volatile std::sig_atomic_t agreed_signal_ = 0;
   const volatile std::sig_atomic_t* signal_source_ = nullptr;

@@ -26,6 +26,7 @@
 #include "tests/common/restart_test.h"
 #include "io/run_checkpoint.h"
 #include "mpi_run.h"
+#include "series_equal.h"
 
 using namespace sphfem::mpitest;
 namespace fs = std::filesystem;
@@ -283,11 +284,12 @@ TEST(MpiSph, CylinderWithHourglassCoefficientOverrideOnTwoToFourRanksIsBitwiseTh
     const std::string out = dir_of(fmt::format("mpi_hourglass_np{}", ranks));
     fs::remove_all(out);
     ASSERT_EQ(run_sphfem(ranks, args + hg + "--out " + out, out + ".log"), 0) << read_text(out + ".log");
-    // Against the serial run: no partition figures (serial has none); frames byte for byte here.
+    // Against the serial run: no partition figures (serial has none); every frame's pieces merged
+    // by the compare reader bit for bit the serial frame (series_equal.h).
     expect_continues(serial, out, "sph", Expect{false, true});
-    for (const auto& e : fs::directory_iterator(serial + "/sph/frames"))
-      EXPECT_TRUE(read_text(e.path().string()) == read_text(out + "/sph/frames/" + e.path().filename().string()))
-          << ranks << " ranks: " << e.path().filename();
+    std::size_t frames = 0;
+    EXPECT_EQ(series_difference(serial, out, "sph", &frames), "") << ranks << " ranks";
+    EXPECT_GT(frames, 1u);
     const auto s = read_summary(out, "sph");
     if (ranks > 1) {
       EXPECT_GT(s.at("mpi").at("halo_particles_max").get<double>(), 0.0);
