@@ -105,13 +105,17 @@ FemDistribution<dim> make_fem_distribution(const NodeSet<dim>& nodes, const para
     for (const auto a : nodes.cells[c]) touches = touches || is_owned[a];
     if (!touches) continue;
     out.cells.push_back(static_cast<std::int32_t>(c));
-    out.cell_owned.push_back(p.cell_owner[c] == out.rank ? 1 : 0);
-    out.n_owned_cells += p.cell_owner[c] == out.rank ? 1 : 0;
     int lowest = out.size;
     for (const auto a : nodes.cells[c]) {
       if (!is_owned[a]) is_ghost[a] = 1;
       lowest = std::min(lowest, p.node_owner[a]);
     }
+    // The cell's sums and maxima are counted by the lowest owner of its vertices, which always
+    // computes it (it owns a vertex), not by the cell's partition owner: METIS may give a cell to
+    // a rank that owns none of its vertices (each one's owner is the lowest owner of its cells),
+    // and that rank never computes the cell.
+    out.cell_owned.push_back(lowest == out.rank ? 1 : 0);
+    out.n_owned_cells += lowest == out.rank ? 1 : 0;
     if (lowest == out.rank) out.kept_cells.push_back(static_cast<std::int32_t>(c));
   }
   for (std::size_t i = 0; i < nodes.size(); ++i)

@@ -39,7 +39,10 @@ struct FemDistribution {
   int rank = 0, size = 1;
   std::vector<std::int32_t> owned_nodes;  ///< node ids, increasing
   std::vector<std::int32_t> cells;        ///< cells holding an owned node, increasing
-  std::vector<char> cell_owned;           ///< per entry of `cells`: cell_owner == rank
+  /// Per entry of `cells`: this rank counts the cell's energy, dissipation, wave rate and
+  /// inversion check, i.e. it is the lowest owner of the cell's vertices (every cell is computed
+  /// there; its partition owner may own none of its vertices and not compute it at all).
+  std::vector<char> cell_owned;
   std::vector<std::int32_t> ghost_nodes;  ///< vertices of `cells` owned by other ranks, increasing
   /// The entries of `cells` whose Gauss-point history this rank contributes to a checkpoint: those
   /// whose lowest vertex owner is this rank (every cell is in the `cells` of exactly that rank, its

@@ -49,7 +49,7 @@ void CheckpointWriter::add(const std::string& name, std::size_t size, std::size_
   payload_ += name;
   append<std::uint32_t>(payload_, static_cast<std::uint32_t>(size));
   append<std::uint64_t>(payload_, count);
-  if (size * count) payload_.append(static_cast<const char*>(data), size * count);
+  if (size * count != 0) payload_.append(static_cast<const char*>(data), size * count);
   ++sections_;
 }
 
