@@ -51,7 +51,10 @@ struct YieldingRanks : ::testing::Environment {
 };
 const auto* const kYield = ::testing::AddGlobalTestEnvironment(new YieldingRanks);
 
-/// `sphfem run CASE --solver S --quiet` with the Taylor bar's short R/2.5 overrides and `extra`.
+/// `sphfem run CASE --solver S --quiet` with the Taylor bar's short R/2.5 overrides and `extra`: the
+/// subject is the MPI checkpoint / signal machinery, not the case's physics, so the coarsest level of
+/// its convergence study (1.28 mm) through impact and the plastic front (10-30 us) keeps four runs per
+/// test in seconds; the test names say "CoarsestShort".
 std::string taylor_args(const std::string& solver, const std::string& end, const std::string& out,
                         const std::string& extra = "")
 {
@@ -242,22 +245,22 @@ std::size_t count_of(const std::string& text, const std::string& what)
 
 }  // namespace
 
-TEST(MpiCheckpoint, SphTaylorBarCheckpointOn2RanksRestartsBitwiseOn2AndWithinTheSumBoundOn1And3)
+TEST(MpiCheckpoint, SphTaylorBarCoarsestShortCheckpointOn2RanksRestartsBitwiseOn2AndWithinTheSumBoundOn1And3)
 {
   checkpoint_restart_on_ranks("sph");
 }
 
-TEST(MpiCheckpoint, FemTaylorBarCheckpointOn2RanksRestartsBitwiseOn2AndWithinTheSumBoundOn1And3)
+TEST(MpiCheckpoint, FemTaylorBarCoarsestShortCheckpointOn2RanksRestartsBitwiseOn2AndWithinTheSumBoundOn1And3)
 {
   checkpoint_restart_on_ranks("fem");
 }
 
-TEST(MpiInterruption, FemSigintToOneRankStopsBothWith130AndTheRestartIsBitwise)
+TEST(MpiInterruption, FemTaylorBarCoarsestShortSigintToOneRankStopsBothWith130AndTheRestartIsBitwise)
 {
   interrupt_and_restart("fem", SIGINT);
 }
 
-TEST(MpiInterruption, SphSigtermToOneRankStopsBothWith143AndTheRestartIsBitwise)
+TEST(MpiInterruption, SphTaylorBarCoarsestShortSigtermToOneRankStopsBothWith143AndTheRestartIsBitwise)
 {
   interrupt_and_restart("sph", SIGTERM);
 }
