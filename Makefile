@@ -43,6 +43,13 @@ FUZZ_BUILD ?= build-fuzz
 CLANGXX    ?= clang++-14
 ARCHER     ?= /usr/lib/llvm-14/lib/libarcher.so
 SAN_LABELS ?= ^(unit|verification)$$
+# Left out of the ASan+UBSan run for time only (each passes in the Release tree of `make test`): the
+# three longest tests under ASan, 480-560 s each at -O1 (100-170x their Release time; session 7,
+# docs/DEVELOPING.md "Budget"), together a third of the stage. Their code runs under ASan all the
+# same: the fluid solver's summation, Tait and wall passes in cli.smoke_hydrostatic_column,
+# cli.smoke_poiseuille, FluidPeriodicBox and the dam-break tests, the rigid wall in cli.smoke_taylor_bar
+# and RigidWall.ThreeDimensionalElasticBarKeepsItsMechanicalEnergy. SAN_EXCLUDE= runs them too.
+SAN_EXCLUDE ?= ^(FluidHydrostatic\.SettledPressureWithinThreePercentAndNoLeakage|FluidPoiseuille\.ProfileWithinTwoPercentAtL40|RigidWall\.ElasticBarBouncesOffTheWallWithItsKineticEnergy)$$
 RACE_LABELS ?= ^unit$$
 RACE_TESTS ?= ^(StabilityTension\.UpdatedLagrangianStaysAffineInCompression|StabilityHourglass\.ControlConservesMomentum)$$
 FUZZ_SECONDS ?= 60
@@ -60,7 +67,7 @@ RACE_ENV := OMP_NUM_THREADS=2 OMP_TOOL_LIBRARIES=$(ARCHER) ARCHER_OPTIONS=verbos
 test-asan: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Release -DSPHFEM_SANITIZE=address -DSPHFEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
 	cmake --build $(ASAN_BUILD) -j $(JOBS) --target $(SAN_TARGETS)
-	cd $(ASAN_BUILD) && $(ASAN_ENV) OMP_NUM_THREADS=1 ctest -L '$(SAN_LABELS)' --output-on-failure -j $(JOBS) --timeout 1500
+	cd $(ASAN_BUILD) && $(ASAN_ENV) OMP_NUM_THREADS=1 ctest -L '$(SAN_LABELS)' $(if $(SAN_EXCLUDE),-E '$(SAN_EXCLUDE)') --output-on-failure -j $(JOBS) --timeout 1500
 
 test-race: deps
 	cmake -S . -B $(RACE_BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=$(CLANGXX) -DSPHFEM_SANITIZE=thread \

@@ -11,7 +11,7 @@
 #
 # The flags are directory-wide compile and link options set before any target exists, so every target
 # of every subdirectory (new sources included) gets them without per-file work. Sanitized code runs at
-# -O1 with -g (readable stacks, ~2x the Release run time) and keeps assert()s on (no -DNDEBUG).
+# -O1 with -g1 (readable stacks, ~2x the Release run time) and keeps assert()s on (no -DNDEBUG).
 set(SPHFEM_SANITIZE "" CACHE STRING "Sanitizer build: '' (none), 'address' (ASan+UBSan) or 'thread' (TSan, Clang + libomp)")
 set_property(CACHE SPHFEM_SANITIZE PROPERTY STRINGS "" address thread)
 option(SPHFEM_FUZZ "Build the libFuzzer harnesses of tests/fuzz (Clang; implies SPHFEM_SANITIZE=address)" OFF)
@@ -46,7 +46,9 @@ else()
   message(FATAL_ERROR "SPHFEM_SANITIZE='${SPHFEM_SANITIZE}': expected '', 'address' or 'thread'")
 endif()
 
-add_compile_options(${_sphfem_san} -fno-omit-frame-pointer -g)
+# -g1: line tables only, which is all a sanitizer's stack trace prints (function, file, line); full
+# -g debug information of the deal.II and Eigen templates is most of the sanitizer tree's compile time.
+add_compile_options(${_sphfem_san} -fno-omit-frame-pointer -g1)
 add_link_options(${_sphfem_san})
 if(SPHFEM_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)

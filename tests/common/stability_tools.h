@@ -96,7 +96,7 @@ inline Probe probe_state_rule(const std::function<nlohmann::json(const Scene&, c
                               const std::string& toml, std::vector<std::string> overrides, double courant,
                               double energy_bound, const std::string& out_dir)
 {
-  for (const std::string o : {fmt::format("time.courant={:.17g}", courant), std::string("output.vtu=false"),
+  for (const std::string& o : {fmt::format("time.courant={:.17g}", courant), std::string("output.vtu=false"),
                               std::string("output.vtu_interval=0"), std::string("output.progress_every=1000000000")})
     overrides.push_back(o);
   const Scene scene = test_support::scene_from_toml(toml, overrides);

@@ -185,12 +185,15 @@ void expect_whole_files(const std::string& d)
   std::size_t rows = 0;
   for (std::string line; std::getline(is, line); ++rows) EXPECT_EQ(std::count(line.begin(), line.end(), ','), columns);
   EXPECT_GE(rows, 1u);
-  if (fs::exists(d + "/summary.json")) EXPECT_NO_THROW(nlohmann::json::parse(read_bytes(d + "/summary.json")));
+  if (fs::exists(d + "/summary.json")) {
+    EXPECT_NO_THROW(nlohmann::json::parse(read_bytes(d + "/summary.json")));
+  }
   const auto series = sphfem::compare::read_pvd(d + "/sph/frames/sph.pvd");
   EXPECT_GE(series.files.size(), 1u);
   for (std::size_t i = 0; i < series.files.size(); ++i) EXPECT_NO_THROW(series.read(i)) << series.files[i];
-  if (fs::exists(d + "/sph/checkpoint/state.bin"))
+  if (fs::exists(d + "/sph/checkpoint/state.bin")) {
     EXPECT_NO_THROW(sphfem::io::CheckpointReader(d + "/sph/checkpoint/state.bin"));
+  }
 }
 
 }  // namespace

@@ -111,7 +111,9 @@ TEST(FemBoundary, BilateralWallHoldsTheBaseFaceOnThePlane)
   for (long k = 1; k <= n_steps; ++k) {
     s.step(dt);
     for (std::size_t i = 0; i < s.x.size(); ++i) {
-      if (nodes.has(i, NodeTag::base)) ASSERT_EQ(s.x[i][1], 0.0) << "base node " << i << " off the wall, step " << k;
+      if (nodes.has(i, NodeTag::base)) {
+        ASSERT_EQ(s.x[i][1], 0.0) << "base node " << i << " off the wall, step " << k;
+      }
       ASSERT_GE(s.x[i][1], 0.0) << "node " << i << " behind the wall at step " << k;
     }
     const Eigen::Vector3d p = momentum(s);

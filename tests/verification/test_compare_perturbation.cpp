@@ -143,7 +143,9 @@ TEST(CompareStoredOutput, ShiftedNodeAndScaledFieldAreReportedExactly)
       EXPECT_NEAR(f["l2_rel"].get<double>(), 0.01 / 1.01, 1e-12);
       EXPECT_NEAR(f["linf_rel"].get<double>(), 0.01 / 1.01, 1e-12);
     }
-    if (f["field"] == "velocity") EXPECT_EQ(f["linf_abs"].get<double>(), 0.0);
+    if (f["field"] == "velocity") {
+      EXPECT_EQ(f["linf_abs"].get<double>(), 0.0);
+    }
   }
   EXPECT_TRUE(seen_u);
   EXPECT_TRUE(seen_vm);
@@ -215,5 +217,7 @@ TEST(CompareStoredOutput, FreeFlightMatchesTheAnalyticRigidTranslation)
   const nlohmann::json m = compare_runs(o);
   EXPECT_LT(m["centreline"]["max_rel_length"].get<double>(), 1e-12);
   for (const auto& f : m["fields"])
-    if (f["field"] == "displacement" || f["field"] == "velocity") EXPECT_LT(f["linf_rel"].get<double>(), 1e-10) << f;
+    if (f["field"] == "displacement" || f["field"] == "velocity") {
+      EXPECT_LT(f["linf_rel"].get<double>(), 1e-10) << f;
+    }
 }
