@@ -44,8 +44,8 @@ CLANGXX    ?= clang++-14
 ARCHER     ?= /usr/lib/llvm-14/lib/libarcher.so
 SAN_LABELS ?= ^(unit|verification)$$
 # Left out of the ASan+UBSan run for time only (each passes in the Release tree of `make test`): the
-# three longest tests under ASan, 480-560 s each at -O1 (100-170x their Release time; session 7,
-# docs/DEVELOPING.md "Budget"), together a third of the stage. Their code runs under ASan all the
+# three longest tests under ASan, 480-560 s each at -O1 on a host at load 6-7 (100-170x their Release
+# time; session 7, docs/DEVELOPING.md "Budget"). Their code runs under ASan all the
 # same: the fluid solver's summation, Tait and wall passes in cli.smoke_hydrostatic_column,
 # cli.smoke_poiseuille, FluidPeriodicBox and the dam-break tests, the rigid wall in cli.smoke_taylor_bar
 # and RigidWall.ThreeDimensionalElasticBarKeepsItsMechanicalEnergy. SAN_EXCLUDE= runs them too.

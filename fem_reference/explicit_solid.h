@@ -114,6 +114,7 @@
 #include "cases/node_set.h"
 #include "cases/run_control.h"
 #include "cases/scene.h"
+#include "io/step_limit.h"
 #include "fem_reference/fem_mpi.h"
 #include "fem_reference/q1_geometry.h"
 #include "parallel/output_piece.h"
@@ -213,6 +214,9 @@ class ExplicitSolid {
   double current_stable_dt() const;
   /// max_e (c_e / l_e)^2 rho0 of the last force pass [Pa/m^2] (detail::CellSums::wave_rate).
   double wave_rate_max() const { return wave_rate_max_; }
+  /// The element that sets the stable step of the last force pass: the argmax of its reduction
+  /// (io/step_limit.h; summary.json `step_limit`). Collective under MPI.
+  io::StepLimit step_limit() const;
   double courant() const { return courant_; }
   double wave_speed() const { return wave_speed_; }
   double strain_energy() const { return strain_energy_; }
@@ -249,6 +253,7 @@ class ExplicitSolid {
   Q1Geometry<dim> geom_;
   Volumetric volumetric_;
   std::vector<double> cell_force_;  ///< per element slot c * nv + a, dim components
+  std::vector<double> cell_rate_, cell_length_squared_;  ///< CellSums::wave_rate, length_squared per cell (last pass)
   std::vector<History> history_, history_new_;
   bool any_fixed_ = false, gravity_ = false, wall_ = false;
   Point g_ = Point::Zero(), wall_point_ = Point::Zero(), wall_normal_ = Point::Zero();

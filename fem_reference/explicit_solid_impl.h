@@ -59,6 +59,7 @@ struct CellSums {
   /// current characteristic length (element_length_squared), M_tau the law's wave modulus
   /// (materials/wave_speed.h). The stable step is alpha sqrt(rho0 / max_e wave_rate).
   double wave_rate = 0.0;
+  double length_squared = 0.0;  ///< l_e^2 of wave_rate [m^2] (io/step_limit.h)
   bool ok = true;
 };
 
@@ -228,7 +229,8 @@ template <int dim, class Law, bool mean_dilatation>
       for (int i = 0; i < dim; ++i)
         for (int k = 0; k < dim; ++k) fields->Peff[q](i, k) = T[i][k][q];
   if (!force) return sums;
-  sums.wave_rate /= detail::element_length_squared<dim, nv>(xe, v_e);  // the stable step (CellSums)
+  sums.length_squared = detail::element_length_squared<dim, nv>(xe, v_e);
+  sums.wave_rate /= sums.length_squared;  // the stable step (CellSums)
 
   // f_a = sum_q JxW_q Peff_q grad_X N_a(X_q)
   for (int i = 0; i < dim; ++i)
@@ -269,6 +271,8 @@ ExplicitSolid<dim, Law>::ExplicitSolid(const Scene& scene, const NodeSet<dim>& n
   fixed = fixed_node_mask<dim>(scene, nodes);
   any_fixed_ = std::any_of(fixed.begin(), fixed.end(), [](char f) { return f != 0; });
   cell_force_.assign(geom_.n_cells * nv * dim, 0.0);
+  cell_rate_.assign(geom_.n_cells, 0.0);
+  cell_length_squared_.assign(geom_.n_cells, 0.0);
   if constexpr (Law::has_history) {
     history_.resize(geom_.n_cells * nq);
     history_new_.resize(geom_.n_cells * nq);
@@ -384,6 +388,8 @@ double ExplicitSolid<dim, Law>::element_forces(bool commit)
     updated = history_new_.data();
   }
   double* cf = cell_force_.data();
+  double* rate = cell_rate_.data();
+  double* length2 = cell_length_squared_.data();
   double energy = 0.0, dissipation = 0.0, wave_rate = 0.0;
   std::int64_t bad = -1;
   // On MPI ranks: the owned and ghost cells; the sums and maxima over the owned ones (banner, "MPI").
@@ -396,6 +402,8 @@ double ExplicitSolid<dim, Law>::element_forces(bool commit)
     const detail::CellSums r = cell_kernel<dim, Law, mean_dilatation>(
         geom_, law_, c, xc, old ? old + c * nq : nullptr, updated ? updated + c * nq : nullptr, cf + c * nv * dim,
         nullptr);
+    rate[c] = r.wave_rate;  // for step_limit() (two stores per element)
+    length2[c] = r.length_squared;
     if (owned && !owned[k]) continue;
     energy += r.energy;
     dissipation += r.dissipation;
@@ -598,6 +606,33 @@ std::vector<double> ExplicitSolid<dim, Law>::project_to_nodes(const std::vector<
 }
 
 template <int dim, class Law>
+io::StepLimit ExplicitSolid<dim, Law>::step_limit() const
+{
+  // The argmax of element_forces' reduction over the cells it counts (the owned ones under MPI),
+  // from the rates and lengths the last force pass stored.
+  const double rho0 = scene_.material.density;
+  io::StepLimit best;
+  auto consider = [&](std::size_t c) {
+    io::StepLimit s;
+    s.rate = cell_rate_[c];
+    s.index = static_cast<long>(c);
+    for (int a = 0; a < nv; ++a)
+      for (int d = 0; d < dim; ++d) s.X[d] += nodes_.X[geom_.cell_nodes[c * nv + a]][d] / nv;
+    s.length = std::sqrt(cell_length_squared_[c]);
+    s.wave_speed = std::sqrt(s.rate * cell_length_squared_[c] / rho0);
+    s.stable_dt = courant_ * std::sqrt(rho0 / s.rate);  // current_stable_dt's rule
+    best.consider(s);
+  };
+  if (dist_) {
+    for (std::size_t k = 0; k < dist_->cells.size(); ++k)
+      if (dist_->cell_owned[k]) consider(static_cast<std::size_t>(dist_->cells[k]));
+  } else {
+    for (std::size_t c = 0; c < geom_.n_cells; ++c) consider(c);
+  }
+  return io::select_global(best);
+}
+
+template <int dim, class Law>
 double ExplicitSolid<dim, Law>::current_stable_dt() const
 {
   if (scene_.time.step > 0.0) return scene_.time.step;  // a fixed step (stability studies)
@@ -724,6 +759,7 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
   const LoopResult loop =
       run_solid_steps(*this, sched, rec, opt, scene_.output.progress_every, write, "fem", "element-step", nc, checkpoints.hooks());
   rec.flush();
+  const io::StepLimit limit = step_limit();  // collective under MPI
   // Set-up includes the constructor's deal.II mesh and geometry factors.
   const double wall = construction_s_ + std::chrono::duration<double>(clock::now() - t_start).count();
   nlohmann::json j = rec.summary_fields();
@@ -733,6 +769,12 @@ nlohmann::json ExplicitSolid<dim, Law>::run(const RunOptions& options)
   j["element"] = fmt::format("Q1 FESystem(FE_Q(1), {}), {}-point Gauss", dim, nq);
   j["volumetric"] = vol_name;
   j["courant"] = courant_;
+  if (limit.index >= 0)  // where the step of the final state is set (io/step_limit.h, docs/outputs.md)
+    j["step_limit"] = {{"cell", limit.index},
+                       {"reference_centroid_m", std::vector<double>(limit.X.begin(), limit.X.begin() + dim)},
+                       {"length_m", limit.length},
+                       {"wave_speed_m_s", limit.wave_speed},
+                       {"stable_dt_s", limit.stable_dt}};
   j["ns_per_element_step"] = loop.ns_per(nc);
   j["ns_per_node_step"] = loop.ns_per(n);
   // CPU time of all threads per element-step: ns_per_element_step x threads on an idle machine,

@@ -745,6 +745,36 @@ double TotalLagrangianSolid<dim, Law>::current_stable_dt() const
 }
 
 template <int dim, class Law>
+io::StepLimit TotalLagrangianSolid<dim, Law>::step_limit() const
+{
+  // The argmax of stress_at's reduction, the same expression at the committed state (the law
+  // re-evaluated from its committed history, as committed_response does for the outputs); once per
+  // run, over the owned particles under MPI (F is current on its owner only).
+  const double rho0 = scene_.material.density, h0 = kernel_.h();
+  io::StepLimit best;
+  auto consider = [&](std::size_t a) {
+    const Mat3 F3 = materials::embed_plane_strain<dim>(F[a]);
+    const double modulus = committed_response(a).wave_modulus;
+    const double inverse_stretch2 = materials::inverse_stretch_squared_bound(F3);
+    io::StepLimit s;
+    s.rate = operator_weight_[a] * materials::lagrangian_wave_modulus(F3, modulus);
+    s.index = static_cast<long>(a);
+    for (int d = 0; d < dim; ++d) s.X[d] = nodes_.X[a][d];
+    s.weight = operator_weight_[a];
+    s.stretch_min = 1.0 / std::sqrt(inverse_stretch2);
+    s.wave_speed = std::sqrt(inverse_stretch2 * modulus / rho0);
+    s.length = h0;
+    s.stable_dt = courant_ * step_factor_ * h0 / std::sqrt(s.rate / rho0);  // current_stable_dt's rule
+    best.consider(s);
+  };
+  if (halo_)
+    for (const std::int32_t a : halo_->owned()) consider(static_cast<std::size_t>(a));
+  else
+    for (std::size_t a = 0; a < x.size(); ++a) consider(a);
+  return io::select_global(best);
+}
+
+template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::check_state(long step, double time) const
 {
   if (bad_particle_ < 0) return;
@@ -909,6 +939,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
                   {"step_s_max_rank", mx[5]},
                   {"peak_rss_bytes_max_rank", parallel::max(static_cast<double>(io::peak_rss_bytes()))}};
   }
+  const io::StepLimit limit = step_limit();  // collective under MPI
   if (!rec) {  // ranks other than 0: the status only (rank 0 writes the summary)
     nlohmann::json j{{"solver", "sph"}, {"status", loop.status}};
     if (!loop.message.empty()) j["error"] = loop.message;
@@ -929,6 +960,18 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
   j["courant"] = courant_;
   j["step_factor_beta"] = step_factor_;
   j["operator_weight_max"] = *std::max_element(operator_weight_.begin(), operator_weight_.end());
+  if (limit.index >= 0) {  // where the step of the final state is set (io/step_limit.h, docs/outputs.md)
+    nlohmann::json tags = nlohmann::json::array();
+    for (NodeTag t : {NodeTag::base, NodeTag::top, NodeTag::lateral, NodeTag::axis})
+      if (nodes_.has(static_cast<std::size_t>(limit.index), t)) tags.push_back(node_tag_name(t));
+    j["step_limit"] = {{"particle", limit.index},
+                       {"reference_position_m", std::vector<double>(limit.X.begin(), limit.X.begin() + dim)},
+                       {"tags", tags},
+                       {"operator_weight", limit.weight},
+                       {"stretch_min", limit.stretch_min},
+                       {"lagrangian_wave_speed_m_s", limit.wave_speed},
+                       {"stable_dt_s", limit.stable_dt}};
+  }
   j["kernel"] = scene_.sph.kernel;
   j["correction"] = scene_.sph.correction;
   j["passes"] = passes_;

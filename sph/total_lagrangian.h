@@ -29,6 +29,7 @@
 #include "cases/node_set.h"
 #include "cases/run_control.h"
 #include "cases/scene.h"
+#include "io/step_limit.h"
 #include "materials/solid_material.h"
 #include "sph/corrected_gradient.h"
 #include "sph/hourglass.h"
@@ -113,6 +114,9 @@ class TotalLagrangianSolid {
   double step_factor() const { return step_factor_; }
   /// w_a of sph/stable_step.h (operator_row_weights), per particle in node order.
   const std::vector<double>& operator_weights() const { return operator_weight_; }
+  /// The particle that sets the stable step of the committed state: the argmax of the step's
+  /// reduction w_a rho0 c_L,a^2 (io/step_limit.h; summary.json `step_limit`). Collective under MPI.
+  io::StepLimit step_limit() const;
   double courant() const { return courant_; }
   double wave_speed() const { return wave_speed_; }
 
