@@ -31,7 +31,7 @@ CYLINDER = os.path.join(SRC, "cases", "oscillating_cylinder", "case.toml")
 ELASTIC_BAR = "elastic_bar"  # written under --out by elastic_bar_case()
 CONFIGS = {
     "sph_taylor_bar_R2.5": ("sph", TAYLOR, ["discretisation.spacing=0.00128"], [0.5, 0.8, 1.0, 1.2, 1.4]),
-    "sph_taylor_bar_R5": ("sph", TAYLOR, [], [0.8, 1.2]),
+    "sph_taylor_bar_R5": ("sph", TAYLOR, [], [0.8, 1.0, 1.2, 1.3, 1.4]),
     "fem_taylor_bar_R2.5": ("fem", TAYLOR, ["discretisation.spacing=0.00128"], [0.5, 0.8]),
     "fem_taylor_bar_R5": ("fem", TAYLOR, [], [0.5]),
     "sph_cylinder_0.08": ("sph", CYLINDER, [], [0.5, 0.8, 0.9, 0.95, 1.0, 1.1]),
