@@ -13,12 +13,7 @@
 #pragma once
 
 #include <array>
-#include <cmath>
 #include <limits>
-#include <string>
-#include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "parallel/collectives.h"
 
@@ -50,6 +45,7 @@ inline StepLimit select_global(const StepLimit& local)
   const double lowest = -parallel::max(mine >= 0.0 ? -mine : -std::numeric_limits<double>::infinity());
   const int root = static_cast<int>(
       parallel::max(mine >= 0.0 && mine == lowest ? static_cast<double>(parallel::rank()) : -1.0));
+  if (root < 0) return StepLimit{};  // no finite rate on any rank (an unstable end): no record anywhere
   double v[10] = {local.rate, static_cast<double>(local.index), local.X[0], local.X[1], local.X[2],
                   local.weight, local.stretch_min, local.wave_speed, local.length, local.stable_dt};
   parallel::broadcast_in_place(v, 10, root);
