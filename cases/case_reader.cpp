@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 #include <fmt/format.h>
 
@@ -27,20 +26,6 @@ std::string Range::describe() const
 }
 
 namespace {
-
-std::string node_text(const toml::node& n)
-{
-  std::ostringstream os;
-  n.visit([&os](const auto& v) {
-    if constexpr (toml::is_string<decltype(v)>)
-      os << '"' << v.get() << '"';
-    else if constexpr (toml::is_table<decltype(v)>)
-      os << "{...}";
-    else
-      os << v;
-  });
-  return os.str();
-}
 
 const char* type_name(const toml::node& n)
 {

@@ -21,7 +21,9 @@ TEST(NodeSet, BoxVolumesSumToBoxVolumeExactly)
   for (std::size_t i = 0; i < ns.size(); ++i) {
     base += ns.has(i, NodeTag::base);
     top += ns.has(i, NodeTag::top);
-    if (ns.has(i, NodeTag::base)) EXPECT_DOUBLE_EQ(ns.X[i].y(), -0.2);
+    if (ns.has(i, NodeTag::base)) {
+      EXPECT_DOUBLE_EQ(ns.X[i].y(), -0.2);
+    }
   }
   EXPECT_EQ(base, 11u * 6u);
   EXPECT_EQ(top, 11u * 6u);
@@ -55,10 +57,18 @@ TEST(NodeSet, CylinderTagsAndSymmetry)
   for (std::size_t i = 0; i < ns.size(); ++i) {
     const auto& X = ns.X[i];
     const double r = std::hypot(X.x(), X.z());
-    if (ns.has(i, NodeTag::lateral)) EXPECT_NEAR(r, R, 1e-14);
-    if (ns.has(i, NodeTag::base)) EXPECT_NEAR(X.y(), 0.0, 1e-15);
-    if (ns.has(i, NodeTag::top)) EXPECT_NEAR(X.y(), L, 1e-14);
-    if (ns.has(i, NodeTag::axis)) EXPECT_LT(r, 1e-14);
+    if (ns.has(i, NodeTag::lateral)) {
+      EXPECT_NEAR(r, R, 1e-14);
+    }
+    if (ns.has(i, NodeTag::base)) {
+      EXPECT_NEAR(X.y(), 0.0, 1e-15);
+    }
+    if (ns.has(i, NodeTag::top)) {
+      EXPECT_NEAR(X.y(), L, 1e-14);
+    }
+    if (ns.has(i, NodeTag::axis)) {
+      EXPECT_LT(r, 1e-14);
+    }
     axis_top += ns.has(i, NodeTag::axis) && ns.has(i, NodeTag::top);
     EXPECT_LE(r, R + 1e-14);
     centroid += ns.volume[i] * X;
