@@ -124,30 +124,26 @@ void SolidRecorder<dim>::record(const SolidState<dim>& s, bool frame, bool last_
   }
   f.fields.push_back(std::move(disp));
   f.fields.push_back(std::move(vel));
-  if (s.deformation_gradient) {
-    PointField Ff{"deformation_gradient", 9, std::vector<double>(9 * n)};
-    PointField J{"det_F", 1, std::vector<double>(n)};
+  // A 3x3 tensor field (row-major per node) and a scalar of it.
+  auto add_tensor = [&](const std::vector<materials::Mat3>& T, const char* name, const char* scalar_name,
+                        auto scalar) {
+    PointField t{name, 9, std::vector<double>(9 * n)};
+    PointField sc{scalar_name, 1, std::vector<double>(n)};
     for (std::size_t k = 0; k < n; ++k) {
-      const auto& Fa = (*s.deformation_gradient)[node(k)];
+      const materials::Mat3& A = T[node(k)];
       for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) Ff.values[9 * k + 3 * i + j] = Fa(i, j);
-      J.values[k] = Fa.determinant();
+        for (int j = 0; j < 3; ++j) t.values[9 * k + 3 * i + j] = A(i, j);
+      sc.values[k] = scalar(A);
     }
-    f.fields.push_back(std::move(Ff));
-    f.fields.push_back(std::move(J));
-  }
-  if (s.cauchy_stress) {
-    PointField sig{"cauchy_stress", 9, std::vector<double>(9 * n)};
-    PointField vm{"von_mises_stress", 1, std::vector<double>(n)};
-    for (std::size_t k = 0; k < n; ++k) {
-      const auto& S = (*s.cauchy_stress)[node(k)];
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) sig.values[9 * k + 3 * i + j] = S(i, j);
-      vm.values[k] = materials::von_mises(S);
-    }
-    f.fields.push_back(std::move(sig));
-    f.fields.push_back(std::move(vm));
-  }
+    f.fields.push_back(std::move(t));
+    f.fields.push_back(std::move(sc));
+  };
+  if (s.deformation_gradient)
+    add_tensor(*s.deformation_gradient, "deformation_gradient", "det_F",
+               [](const materials::Mat3& F) { return F.determinant(); });
+  if (s.cauchy_stress)
+    add_tensor(*s.cauchy_stress, "cauchy_stress", "von_mises_stress",
+               [](const materials::Mat3& S) { return materials::von_mises(S); });
   if (s.equivalent_plastic_strain) {
     PointField eps{"equivalent_plastic_strain", 1, std::vector<double>(n)};
     for (std::size_t k = 0; k < n; ++k) eps.values[k] = (*s.equivalent_plastic_strain)[node(k)];
