@@ -78,7 +78,7 @@ TEST(StepLimit, SphTaylorBarCoarsestIsSetAtTheImpactCentreByTheStepsOwnMaximum)
   EXPECT_NEAR(s["stable_dt_s"].get<double>(), solid.current_stable_dt(), 1e-12 * solid.current_stable_dt());
   const io::StepLimit rec = solid.step_limit();
   EXPECT_NEAR(rec.rate, solid.lagrangian_modulus_max(), 1e-12 * solid.lagrangian_modulus_max());
-  // And it is the maximum: no particle's rate exceeds it by more than that rounding.
+  // Asked again on the same state, the solver names the particle the summary names.
   EXPECT_EQ(rec.index, static_cast<long>(a));
 }
 
