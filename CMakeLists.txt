@@ -36,6 +36,22 @@ option(SPHFEM_EXAMPLE_EXTENSION "Build the example extension (Wendland C4 kernel
 # SPHFEM_SANITIZE=address|thread, SPHFEM_FUZZ=ON: flags for every target (cmake/Sanitizers.cmake).
 include(cmake/Sanitizers.cmake)
 
+# The linker: GNU gold (binutils, so always present with the compiler; deal.II's own configuration
+# links with it too, DEAL_II_LINKER_FLAGS). The default ld.bfd spends 25-35 s on each executable that
+# links deal.II and the ~100 shared libraries behind it (Trilinos, PETSc, SUNDIALS, ...), most of it
+# reading their symbol tables: unit_tests links in 33.6 s with ld.bfd, 2.2 s with gold (session 9,
+# docs/DEVELOPING.md "Budget"). SPHFEM_LINKER= (empty) keeps the compiler's default.
+set(SPHFEM_LINKER "gold" CACHE STRING "Linker for -fuse-ld= (gold, lld, bfd; empty: the compiler's default)")
+if(SPHFEM_LINKER)
+  include(CheckLinkerFlag)
+  check_linker_flag(CXX "-fuse-ld=${SPHFEM_LINKER}" SPHFEM_LINKER_${SPHFEM_LINKER}_WORKS)
+  if(NOT SPHFEM_LINKER_${SPHFEM_LINKER}_WORKS)
+    message(FATAL_ERROR "SPHFEM_LINKER=${SPHFEM_LINKER}: the compiler cannot link with -fuse-ld=${SPHFEM_LINKER} "
+                        "(install binutils for gold, lld for lld, or configure with -DSPHFEM_LINKER= for the default)")
+  endif()
+  add_link_options(-fuse-ld=${SPHFEM_LINKER})
+endif()
+
 if(SPHFEM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)
 endif()

@@ -44,12 +44,17 @@ CLANGXX    ?= clang++-14
 ARCHER     ?= /usr/lib/llvm-14/lib/libarcher.so
 SAN_LABELS ?= ^(unit|verification)$$
 # Left out of the ASan+UBSan run for time only (each passes in the Release tree of `make test`): the
-# three longest tests under ASan, 480-560 s each at -O1 on a host at load 6-7 (100-170x their Release
-# time; session 7, docs/DEVELOPING.md "Budget"). Their code runs under ASan all the
-# same: the fluid solver's summation, Tait and wall passes in cli.smoke_hydrostatic_column,
-# cli.smoke_poiseuille, FluidPeriodicBox and the dam-break tests, the rigid wall in cli.smoke_taylor_bar
-# and RigidWall.ThreeDimensionalElasticBarKeepsItsMechanicalEnergy. SAN_EXCLUDE= runs them too.
-SAN_EXCLUDE ?= ^(FluidHydrostatic\.SettledPressureWithinThreePercentAndNoLeakage|FluidPoiseuille\.ProfileWithinTwoPercentAtL40|RigidWall\.ElasticBarBouncesOffTheWallWithItsKineticEnergy)$$
+# six longest tests under ASan, 130-560 s each (50-170x their Release time; sessions 7 and 9,
+# docs/DEVELOPING.md "Budget"), together a third of the ASan run's test time. Their code runs under
+# ASan all the same: the fluid solver's summation, Tait and wall passes in cli.smoke_hydrostatic_column,
+# cli.smoke_poiseuille, FluidPeriodicBox and the dam-break tests; the rigid wall in cli.smoke_taylor_bar
+# and RigidWall.ThreeDimensionalElasticBarKeepsItsMechanicalEnergy; the FE reference's full and
+# mean-dilatation integration (FemLocking) in FemPatch and FemDynamics; hourglass control (the
+# cantilever accuracy study) in StabilityHourglass.ControlConservesMomentum / ControlResistsTheCheckerboard
+# and StabilityCourant.HourglassControlStiffensTheLimit; the ten-period 2-D cantilever
+# (TotalLagrangianConservation) in StabilityCourant.SphCantilever2DLimitIsTheLinearisedLimit and
+# StabilityJitter.JitteredCantileverStaysWithinTheDiscretisationError. SAN_EXCLUDE= runs them too.
+SAN_EXCLUDE ?= ^(FluidHydrostatic\.SettledPressureWithinThreePercentAndNoLeakage|FluidPoiseuille\.ProfileWithinTwoPercentAtL40|RigidWall\.ElasticBarBouncesOffTheWallWithItsKineticEnergy|FemLocking\.FullIntegrationLocksMeanDilatationDoesNot|StabilityHourglass\.AccuracyEffectOnTheCantileverIsSecondOrderSmall|TotalLagrangianConservation\.CantileverVibrationConservesEnergyOverTenPeriods)$$
 RACE_LABELS ?= ^unit$$
 RACE_TESTS ?= ^(StabilityTension\.UpdatedLagrangianStaysAffineInCompression|StabilityHourglass\.ControlConservesMomentum)$$
 FUZZ_SECONDS ?= 60

@@ -2,14 +2,21 @@
 # CI step of issue 16 item 3: install a build into a fresh temporary prefix and run one shipped case
 # and the report from there, in a directory outside the source tree, with nothing of the source tree
 # on the way (the run must resolve its case from <prefix>/share/sphfem, apps/install_paths.h).
-#   scripts/install_check.sh [--package | --package-only]      BUILD=dir (default build)
+#   scripts/install_check.sh [--package | --package-only | --package-structure]   BUILD=dir (default build)
 #   --package       also build the Debian package from a SPHFEM_NATIVE=OFF build tree (BUILD_DEB,
 #                   default build-deb; the sphfem target only: the libraries and the FE plugin, no
 #                   tests, no bench), check it with dpkg-deb -I / -c (Depends: the shared libraries'
 #                   Debian packages by dpkg-shlibdeps, deal.II among them, and python3-matplotlib,
 #                   python3-numpy; every file under /usr; no -march=native), unpack it and run the
-#                   same check from the unpacked /usr
-#   --package-only  the package check alone (its own CI stage, .ci/run)
+#                   same check from the unpacked /usr (the release package; a second Release build)
+#   --package-only  that package check alone
+#   --package-structure  the CI stage (.ci/run): the same package checks without the second build.
+#                   cpack must refuse the -march=native tree BUILD; with the override
+#                   CPACK_SPHFEM_STRUCTURE_CHECK=ON it packages BUILD into a scratch directory, and that
+#                   package's Depends, file list and run from the unpacked /usr are checked as above; a
+#                   SPHFEM_NATIVE=OFF tree is configured (not built) to check that no -march=native is in
+#                   its compile commands. What it leaves out: compiling that tree (the same sources,
+#                   without -march=native; scripts/gold_spread.sh builds it, build-nonative)
 # Needs strace (scripts/install-deps.sh). Exit 0 when every check holds; the failing check is named otherwise.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,7 +29,8 @@ case "${1:-}" in
   "") ;;
   --package) PACKAGE=1 ;;
   --package-only) PACKAGE=1; INSTALL=0 ;;
-  *) echo "install_check: unknown option $1 (expected --package or --package-only)" >&2; exit 2 ;;
+  --package-structure) PACKAGE=2; INSTALL=0 ;;
+  *) echo "install_check: unknown option $1 (expected --package, --package-only or --package-structure)" >&2; exit 2 ;;
 esac
 WORK=$(mktemp -d)
 trap 'rm -rf "$WORK"' EXIT
@@ -76,12 +84,23 @@ if [ "$INSTALL" = 1 ]; then
   check "$WORK/prefix" install
 fi
 
-if [ "$PACKAGE" = 1 ]; then
+if [ "$PACKAGE" != 0 ]; then
   cmake -S "$SRC" -B "$BUILD_DEB" -DCMAKE_BUILD_TYPE=Release -DSPHFEM_NATIVE=OFF -DSPHFEM_BUILD_TESTS=OFF \
     -DSPHFEM_BUILD_BENCH=OFF >/dev/null
-  cmake --build "$BUILD_DEB" -j "${JOBS:-2}" --target sphfem >/dev/null
-  (cd "$BUILD_DEB" && cpack -G DEB >/dev/null)
-  deb=$(ls -t "$BUILD_DEB"/sphfem_*.deb | head -1)
+  if [ "$PACKAGE" = 1 ]; then
+    cmake --build "$BUILD_DEB" -j "${JOBS:-2}" --target sphfem >/dev/null
+    (cd "$BUILD_DEB" && cpack -G DEB >/dev/null)
+    deb=$(ls -t "$BUILD_DEB"/sphfem_*.deb | head -1)
+  else
+    # The refusal first: a package of a -march=native tree runs only on CPUs like this one.
+    grep -q -- "-march=native" "$BUILD/compile_commands.json" || fail "$BUILD is not a -march=native tree (SPHFEM_NATIVE=ON expected)"
+    if (cd "$BUILD" && cpack -G DEB -B "$WORK/refused" > "$WORK/refusal.log" 2>&1); then
+      fail "cpack packaged the -march=native tree $BUILD without refusing"
+    fi
+    grep -q "SPHFEM_NATIVE=ON (-march=native)" "$WORK/refusal.log" || fail "cpack's refusal does not say why: $(tail -3 "$WORK/refusal.log")"
+    (cd "$BUILD" && cpack -G DEB -B "$WORK/pkg" -D CPACK_SPHFEM_STRUCTURE_CHECK=ON >/dev/null)
+    deb=$(ls -t "$WORK"/pkg/sphfem_*.deb | head -1)
+  fi
   echo "install_check: $deb"
   dpkg-deb -I "$deb" > "$WORK/deb.info"
   grep -E "^ (Package|Version|Architecture|Depends):" "$WORK/deb.info"
@@ -98,7 +117,7 @@ if [ "$PACKAGE" = 1 ]; then
     grep -qx "$f" "$WORK/deb.files" || fail "package lacks $f"
   done
   echo "install_check: package: $(wc -l < "$WORK/deb.files") entries, all under /usr; Depends ok"
-  if grep -q -- "-march=native" "$BUILD_DEB/compile_commands.json"; then fail "$BUILD_DEB compiled with -march=native"; fi
+  if grep -q -- "-march=native" "$BUILD_DEB/compile_commands.json"; then fail "$BUILD_DEB (SPHFEM_NATIVE=OFF) still compiles with -march=native"; fi
   dpkg-deb -x "$deb" "$WORK/deb"
   check "$WORK/deb/usr" package
 fi
