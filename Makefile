@@ -44,17 +44,24 @@ CLANGXX    ?= clang++-14
 ARCHER     ?= /usr/lib/llvm-14/lib/libarcher.so
 SAN_LABELS ?= ^(unit|verification)$$
 # Left out of the ASan+UBSan run for time only (each passes in the Release tree of `make test`): the
-# six longest tests under ASan, 130-560 s each (50-170x their Release time; sessions 7 and 9,
-# docs/DEVELOPING.md "Budget"), together a third of the ASan run's test time. Their code runs under
-# ASan all the same: the fluid solver's summation, Tait and wall passes in cli.smoke_hydrostatic_column,
-# cli.smoke_poiseuille, FluidPeriodicBox and the dam-break tests; the rigid wall in cli.smoke_taylor_bar
-# and RigidWall.ThreeDimensionalElasticBarKeepsItsMechanicalEnergy; the FE reference's full and
-# mean-dilatation integration (FemLocking) in FemPatch and FemDynamics; hourglass control (the
-# cantilever accuracy study) in StabilityHourglass.ControlConservesMomentum / ControlResistsTheCheckerboard
-# and StabilityCourant.HourglassControlStiffensTheLimit; the ten-period 2-D cantilever
-# (TotalLagrangianConservation) in StabilityCourant.SphCantilever2DLimitIsTheLinearisedLimit and
-# StabilityJitter.JitteredCantileverStaysWithinTheDiscretisationError. SAN_EXCLUDE= runs them too.
-SAN_EXCLUDE ?= ^(FluidHydrostatic\.SettledPressureWithinThreePercentAndNoLeakage|FluidPoiseuille\.ProfileWithinTwoPercentAtL40|RigidWall\.ElasticBarBouncesOffTheWallWithItsKineticEnergy|FemLocking\.FullIntegrationLocksMeanDilatationDoesNot|StabilityHourglass\.AccuracyEffectOnTheCantileverIsSecondOrderSmall|TotalLagrangianConservation\.CantileverVibrationConservesEnergyOverTenPeriods)$$
+# ten longest tests under ASan, 70-560 s each (40-170x their Release time; sessions 7 and 9,
+# docs/DEVELOPING.md "Budget"), together more than half of the ASan run's test time. Their code runs
+# under ASan all the same:
+# - the fluid solver's summation, Tait and wall passes (FluidHydrostatic, FluidPoiseuille) in
+#   cli.smoke_hydrostatic_column, cli.smoke_poiseuille, FluidPeriodicBox and the dam-break tests;
+# - the rigid wall (RigidWall.ElasticBarBounces) in cli.smoke_taylor_bar and
+#   RigidWall.ThreeDimensionalElasticBarKeepsItsMechanicalEnergy;
+# - the FE reference's full and mean-dilatation integration (FemLocking) in FemPatch and FemDynamics;
+# - hourglass control (StabilityHourglass.AccuracyEffect, StabilityCourant.HourglassControlStiffens)
+#   in StabilityHourglass.ControlConservesMomentum and ControlResistsTheCheckerboard;
+# - the 2-D cantilever's long runs (TotalLagrangianConservation.CantileverVibration,
+#   StabilityJitter.JitteredCantilever) in StabilityCourant.SphCantilever2DLimitIsTheLinearisedLimit
+#   and StabilityJitter.UniformStressResidualOfTheCorrectedForce;
+# - the Courant bisections of the 3-D cylinder (StabilityCourant.SphCylinder3D / FemCylinder3D) in
+#   their 2-D cantilever counterparts (the same harness, tests/common/stability_tools.h) and the
+#   cylinder's smoke runs and FemDynamics.
+# SAN_EXCLUDE= runs them too.
+SAN_EXCLUDE ?= ^(FluidHydrostatic\.SettledPressureWithinThreePercentAndNoLeakage|FluidPoiseuille\.ProfileWithinTwoPercentAtL40|RigidWall\.ElasticBarBouncesOffTheWallWithItsKineticEnergy|FemLocking\.FullIntegrationLocksMeanDilatationDoesNot|StabilityHourglass\.AccuracyEffectOnTheCantileverIsSecondOrderSmall|TotalLagrangianConservation\.CantileverVibrationConservesEnergyOverTenPeriods|StabilityJitter\.JitteredCantileverStaysWithinTheDiscretisationError|StabilityCourant\.HourglassControlStiffensTheLimit|StabilityCourant\.SphCylinder3DCoarseLimitIsTheLinearisedLimit|StabilityCourant\.FemCylinder3DCoarseLimitIsBracketed)$$
 RACE_LABELS ?= ^unit$$
 RACE_TESTS ?= ^(StabilityTension\.UpdatedLagrangianStaysAffineInCompression|StabilityHourglass\.ControlConservesMomentum)$$
 FUZZ_SECONDS ?= 60
