@@ -36,6 +36,12 @@ void read_time_keys(CaseReader& r, Scene& s, bool fluid)
                         "operator's linear limit beta h0 / c_L with per-particle weights, FE 0.5 of min_e l_e / c_e); "
                         "an override for studies (above 1: past the linear limit, for stability sweeps)",
                         Range::open_closed(0.0, 2.0));
+  if (!fluid)
+    s.time.strain_increment = r.real_or(
+        "time.strain_increment", 0.0, "-",
+        "largest strain increment |Delta ln lambda_min| per step of the TL-SPH solid's step rule (docs/method.md, "
+        "Time step); absent: the solver's default (sph::kSphStrainIncrement); an override for studies",
+        Range::open_closed(0.0, 1.0));
 }
 
 /// [output] keys common to solids and fluids.

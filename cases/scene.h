@@ -55,6 +55,9 @@ struct Scene {
     /// Safety factor alpha of the stable step, in (0, 1]; 0 (absent, solids): the solver's default
     /// (docs/method.md, "Time step"). Fluids: resolved to kFluidCourant when absent.
     double courant = 0.0;
+    /// Largest strain increment per step of the TL-SPH solid, |Delta ln lambda_min| (sph/stable_step.h);
+    /// 0 (absent): the solver's default. Solids only.
+    double strain_increment = 0.0;
     /// Fixed time step [s] overriding Eq. (13) when > 0 (stability studies probe beyond alpha = 1;
     /// solids only). stable_time_step() returns it, with a warning when it exceeds l / c; the
     /// solvers then round it down so that output.interval is a whole number of steps.

@@ -121,11 +121,20 @@ def main():
             print(f"{key} alpha {alpha:g}: {p['status']}, {p['steps']} steps, dt {p['dt_min_s']:.3e}-"
                   f"{p['dt_max_s']:.3e} s, energy balance {balance:.3e}", flush=True)
         ref = probes[0]  # the smallest alpha
-        for p in probes[1:]:
+        for i, p in enumerate(probes[1:], start=1):
             off = [m for m in METRICS if m in ref and m in p and abs(p[m] / ref[m] - 1.0) > METRIC_BOUND]
             if p["stable"] and off:
                 p["stable"] = False
                 p["message"] = f"{', '.join(off)} off by more than {100 * METRIC_BOUND:g} % from alpha {ref['courant']:g}"
+            # Held by the accuracy bound: a stable rule's steps fall as alpha grows (about 1 / alpha);
+            # more steps than a smaller alpha took means the SPH strain-increment bound
+            # (sph/stable_step.h) was cutting the step of a growing oscillation, which it then
+            # bounds instead of stopping (energy still drifts: docs/method.md, Time step).
+            fewest = min(q["steps"] for q in probes[:i] if q["steps"] is not None) if p["steps"] else None
+            if p["stable"] and fewest is not None and p["steps"] > fewest:
+                p["stable"] = False
+                p["message"] = (f"{p['steps']} steps, more than the {fewest} of a smaller alpha: held by the "
+                                "strain-increment bound (an oscillation growing)")
         stable = [p["courant"] for p in probes if p["stable"]]
         unstable = [p["courant"] for p in probes if not p["stable"]]
         name = "elastic_bar" if case == elastic_bar else os.path.basename(os.path.dirname(case))

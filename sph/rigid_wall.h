@@ -86,6 +86,17 @@ class RigidWall {
     return true;
   }
 
+  /// The contact's strain-increment rate (sph/stable_step.h, "strain increment"): a particle at
+  /// gap g >= 0 approaching the plane with normal speed u = -v.n > 0 reaches it within a step dt
+  /// when u dt > g, and the wall then stops it inside that step, imposing on its support a
+  /// compression of about (u dt - g) / dx. Keeping that at most epsilon needs dt <= (g + epsilon dx) / u:
+  /// this returns u / (g + epsilon_dx), 0 for a particle moving away or sliding. A state-based
+  /// step cannot see an impact before it happens (at F = I the step is the undeformed body's).
+  double contact_rate(const Point& x, const Point& v, double epsilon_dx) const
+  {
+    const double u = -v.dot(n_);
+    return u > 0.0 ? u / (std::max(0.0, gap(x)) + epsilon_dx) : 0.0;
+  }
 
  private:
   Point p_ = Point::Zero(), n_ = Point::Zero();

@@ -24,6 +24,20 @@
 // one multiply per particle in the same max-reduction. The cylinder's runs are then stable to
 // alpha ~0.95 (1.0: the energy error jumps 8x), the Taylor bar's beyond 1.0; default alpha = 0.8
 // (kSphCourant). Measured: docs/method.md, "Time step".
+//
+// Strain increment (an accuracy bound beside the stability one; issue 13 item 2). A state-based
+// step sees a deformation only once it has happened: a bar touching a wall at 227 m/s takes its
+// first step at the undeformed body's c (1.4e-7 s at R/5 of the Taylor bar), in which the wall
+// stops the contact layer and the next layer runs 0.05 of a spacing into it, a 5 % compression in
+// one step; the impact radius was then 0.5 % off at alpha 1.0 (docs/method.md). Two rate bounds
+// keep the compression a step makes at most epsilon = time.strain_increment (default
+// kSphStrainIncrement, 0.01), min'ed with the stability bound:
+//   - the material's: dt <= epsilon dt_last / max_a |Delta ln lambda_min,a| of the last step (a
+//     rate measured over the last step, lambda_min from the stable step's own bound of C^-1, one
+//     stored double per particle, materials/wave_speed.h), and
+//   - the wall's, which sees an impact before it happens: dt <= 1 / max_a u_a / (g_a + epsilon dx)
+//     for a particle at gap g_a approaching the wall at u_a (sph/rigid_wall.h, contact_rate).
+// Both are max-reductions in the passes that already run (no extra sweep in the fused step).
 #pragma once
 
 #include <algorithm>
@@ -41,6 +55,10 @@ namespace sphfem::sph {
 /// a fraction of the discrete operator's linear limit with the per-particle weights (banner;
 /// measured: docs/method.md).
 constexpr double kSphCourant = 0.8;
+
+/// Default largest strain increment per step, |Delta ln lambda_min| (time.strain_increment
+/// overrides it; banner, "strain increment").
+constexpr double kSphStrainIncrement = 0.01;
 
 template <int dim>
 struct LatticeRow {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -169,6 +170,19 @@ SPHFEM_ALWAYS_INLINE Out reference_row_gather(const ReferenceGradients<dim>& g, 
   return row_gather<Out>(begin, end, Index32{g.rows.index.data()}, f, X, X[a], in);
 }
 
+/// sum_a V_a W_a in node order: the strain energy of the serial and of the partitioned outputs
+/// (strain_energy, exchange_outputs) through one compiled loop, so that a partitioned run's energy is
+/// bitwise the serial one whatever -ffp-contract does with either caller (an inlined copy of the
+/// loop in each contracted V_a W_a into the sum differently for some values: session 10).
+__attribute__((noinline)) double volume_weighted_sum(const std::vector<double>& V, const std::vector<double>& W)
+{
+  const std::size_t n = W.size();
+  double energy = 0.0;
+#pragma omp parallel for schedule(static) reduction(+ : energy)
+  for (std::size_t a = 0; a < n; ++a) energy += V[a] * W[a];
+  return energy;
+}
+
 }  // namespace
 
 template <int dim, class Law>
@@ -209,6 +223,10 @@ TotalLagrangianSolid<dim, Law>::TotalLagrangianSolid(const Scene& scene, const N
                                                scene.sph.smoothing_ratio);
   // F = I: c_L = c everywhere, the stiffest row sets the first step.
   lagrangian_modulus_max_ = law_.p_wave_modulus() * *std::max_element(operator_weight_.begin(), operator_weight_.end());
+  // F = I (x = X): lambda_max(C^-1) = 1 for the first step's strain increment.
+  stretch_memory_.assign(n, 1.0);
+  strain_increment_limit_ = scene.time.strain_increment > 0.0 ? scene.time.strain_increment : kSphStrainIncrement;
+  contact_length_ = strain_increment_limit_ * nodes.mean_edge_length;
   dt_ = current_stable_dt();
 
   passes_ = {fmt::format("deformation_gradient+stress (Eq. 16, 18; {})", scene.material.model),
@@ -269,7 +287,7 @@ template <int dim, class Law>
 template <bool with_energy>
 SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t a, bool commit, double& energy,
                                                                     double& dissipation, std::int64_t& bad,
-                                                                    double& wave)
+                                                                    double& wave, double& strain)
 {
   // P_a = dW/dF (Eq. 18) at F_a of deformation_at(a), and Q_a.
   const Mat& Fa = F[a];
@@ -289,7 +307,15 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t 
   if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
   // The stable step of the state (sph/stable_step.h): max_a w_a rho0 c_L^2 (materials/wave_speed.h,
   // w_a the particle's operator weight), while r and F3 are in registers.
-  wave = std::max(wave, operator_weight_[a] * materials::lagrangian_wave_modulus(F3, r.wave_modulus));
+  const double s2 = materials::inverse_stretch_squared_bound(F3);  // lambda_min^-2 (bound)
+  wave = std::max(wave, operator_weight_[a] * (s2 * r.wave_modulus));  // lagrangian_wave_modulus(F3, M)
+  // The strain increment of the committed step (sph/stable_step.h): |Delta ln lambda_min| from the
+  // stored bound of the previous state, tanh(|Delta ln s2| / 2) = |s2 - s2_old| / (s2 + s2_old).
+  if (commit) {
+    const double s2_old = stretch_memory_[a];
+    strain = std::max(strain, std::abs(s2 - s2_old) / (s2 + s2_old));
+    stretch_memory_[a] = s2;
+  }
 }
 
 template <int dim, class Law>
@@ -301,9 +327,10 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
   const Point* X = nodes_.X.data();
   PaddedVec* y = weighted_displacement_.data();
   double energy = 0.0, dissipation = 0.0;
-  double wave = 0.0;  // max_a rho0 c_L^2 (the stable step, sph/stable_step.h)
+  double wave = 0.0;    // max_a rho0 c_L^2 (the stable step, sph/stable_step.h)
+  double strain = 0.0;  // max_a |Delta ln lambda_min| of a committed step (its strain-increment bound)
   std::int64_t bad = -1;
-#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave)
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave, strain)
   {
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) y[a].template head<dim>() = V[a] * (x[a] - X[a]);
@@ -312,10 +339,11 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
     for (std::size_t a = 0; a < n; ++a) deformation_at(a);
     // (no barrier: the same static schedule of the same n gives this thread the same a next)
 #pragma omp for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) stress_at<with_energy>(a, commit, energy, dissipation, bad, wave);
+    for (std::size_t a = 0; a < n; ++a) stress_at<with_energy>(a, commit, energy, dissipation, bad, wave, strain);
   }
   bad_particle_ = bad;
   lagrangian_modulus_max_ = wave;
+  if (commit) strain_increment_max_ = strain;
   if constexpr (Law::has_history)
     if (commit) plastic_dissipation_ += dissipation;
   return energy;
@@ -331,10 +359,10 @@ template <int dim, class Law>
 double TotalLagrangianSolid<dim, Law>::strain_energy() const
 {
   const std::size_t n = x.size();
-  double energy = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : energy)
-  for (std::size_t a = 0; a < n; ++a) energy += nodes_.volume[a] * committed_response(a).energy_density;
-  return energy;
+  std::vector<double> W(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t a = 0; a < n; ++a) W[a] = committed_response(a).energy_density;
+  return volume_weighted_sum(nodes_.volume, W);
 }
 
 template <int dim, class Law>
@@ -378,6 +406,7 @@ template <int dim, class Law>
 void TotalLagrangianSolid<dim, Law>::step_to(double t, double dt)
 {
   time_ = t;
+  last_dt_ = dt;  // the strain-increment bound's step length (current_stable_dt)
   if (halo_) return fused_step_distributed(dt);  // MPI, more than one rank (setup_distributed)
   if (!hourglass_ && !mms_) return fused_step(dt);
   // The general composition (hourglass control, manufactured source): one parallel loop per pass.
@@ -395,6 +424,25 @@ void TotalLagrangianSolid<dim, Law>::step_to(double t, double dt)
   accelerations();
 #pragma omp parallel for schedule(static)
   for (std::size_t a = 0; a < n; ++a) v[a] += half * acc[a];  // v^{n+1}, for diagnostics
+  update_contact_rate();
+}
+
+template <int dim, class Law>
+void TotalLagrangianSolid<dim, Law>::update_contact_rate()
+{
+  if (!wall_) return;
+  const RigidWall<dim>& wall = *wall_;
+  const double length = contact_length_;
+  double rate = 0.0;
+  if (halo_) {
+    for (const std::int32_t a : halo_->owned()) rate = std::max(rate, wall.contact_rate(x[a], v[a], length));
+    rate = parallel::max(rate);
+  } else {
+    const std::size_t n = x.size();
+#pragma omp parallel for schedule(static) reduction(max : rate)
+    for (std::size_t a = 0; a < n; ++a) rate = std::max(rate, wall.contact_rate(x[a], v[a], length));
+  }
+  contact_rate_ = rate;
 }
 
 template <int dim, class Law>
@@ -418,8 +466,11 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
   const bool gravity = gravity_;
   double energy = 0.0, dissipation = 0.0;  // energy: unused between outputs (with_energy = false)
   double wave = 0.0;                       // max_a rho0 c_L^2 (the stable step, sph/stable_step.h)
+  double strain = 0.0;                     // max_a |Delta ln lambda_min| of the step (sph/stable_step.h)
+  double contact = 0.0;                    // max_a RigidWall::contact_rate at x^{n+1}, v^{n+1}
+  const double contact_length = contact_length_;
   std::int64_t bad = -1;
-#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave)
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave, strain, contact)
   {
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) {
@@ -433,7 +484,7 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
     for (std::size_t a = 0; a < n; ++a) deformation_at(a);
     // (no barrier: the same static schedule of the same n gives this thread the same a next)
 #pragma omp for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) stress_at<false>(a, true, energy, dissipation, bad, wave);
+    for (std::size_t a = 0; a < n; ++a) stress_at<false>(a, true, energy, dissipation, bad, wave, strain);
     // (implicit barrier: row a reads Q_b of every neighbour)
 #pragma omp for schedule(static) nowait
     for (std::size_t a = 0; a < n; ++a) {
@@ -442,10 +493,13 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
       if (fixed && fixed[a]) aa.setZero();
       acc[a] = aa;
       v[a] += half * aa;  // v^{n+1}, for diagnostics
+      if (wall) contact = std::max(contact, wall->contact_rate(x[a], v[a], contact_length));  // next step's bound
     }
   }
   bad_particle_ = bad;
   lagrangian_modulus_max_ = wave;
+  strain_increment_max_ = strain;
+  contact_rate_ = contact;
   if constexpr (Law::has_history) plastic_dissipation_ += dissipation;
 }
 
@@ -494,17 +548,19 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
   const char* held = wall_held_.empty() ? nullptr : wall_held_.data();
   const char* fixed = any_fixed_ ? fixed_.data() : nullptr;
   const bool gravity = gravity_;
-  double energy = 0.0, dissipation = 0.0, wave = 0.0;
+  double energy = 0.0, dissipation = 0.0, wave = 0.0, strain = 0.0, contact = 0.0;
+  const double contact_length = contact_length_;
   std::int64_t bad = -1;
-  auto force_and_kick = [&](std::size_t a) __attribute__((always_inline)) {
+  auto force_and_kick = [&](std::size_t a, double& contact) __attribute__((always_inline)) {
     Point aa = internal_acceleration_at(a);
     if (hg) aa += hg->force_at(a, nodes_.X, grad_.rows, x, F) / mass[a];
     if (gravity) aa += g_;  // Eq. (10)
     if (fixed && fixed[a]) aa.setZero();
     acc[a] = aa;
     v[a] += half * aa;  // v^{n+1}, for diagnostics
+    if (wall) contact = std::max(contact, wall->contact_rate(x[a], v[a], contact_length));
   };
-#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave)
+#pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave, strain, contact)
   {
 #pragma omp for schedule(static)
     for (std::int64_t i = 0; i < n_owned; ++i) {
@@ -521,7 +577,7 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
     for (std::int64_t i = 0; i < n_interior; ++i) {
       const std::size_t a = static_cast<std::size_t>(interior[i]);
       deformation_at(a);
-      stress_at<false>(a, true, energy, dissipation, bad, wave);
+      stress_at<false>(a, true, energy, dissipation, bad, wave, strain);
     }
 #pragma omp master
     halo.finish();
@@ -530,13 +586,13 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
     for (std::int64_t i = 0; i < n_boundary; ++i) {
       const std::size_t a = static_cast<std::size_t>(boundary[i]);
       deformation_at(a);
-      stress_at<false>(a, true, energy, dissipation, bad, wave);
+      stress_at<false>(a, true, energy, dissipation, bad, wave, strain);
     }
     // (implicit barrier: every owned Q_a is written before it is sent)
 #pragma omp master
     halo.start(Qd);
 #pragma omp for schedule(static) nowait
-    for (std::int64_t i = 0; i < n_interior; ++i) force_and_kick(static_cast<std::size_t>(interior[i]));
+    for (std::int64_t i = 0; i < n_interior; ++i) force_and_kick(static_cast<std::size_t>(interior[i]), contact);
 #pragma omp master
     {
       halo.finish();
@@ -544,16 +600,19 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
     }
 #pragma omp barrier
 #pragma omp for schedule(static) nowait
-    for (std::int64_t i = 0; i < n_boundary; ++i) force_and_kick(static_cast<std::size_t>(boundary[i]));
+    for (std::int64_t i = 0; i < n_boundary; ++i) force_and_kick(static_cast<std::size_t>(boundary[i]), contact);
   }
   // One reduction for the three maxima (exact in any order): the stable step's modulus (so every
   // rank takes the one-rank step), the unstable particle, and the stop signal (so every rank stops
   // after the same step).
-  double m[3] = {wave, static_cast<double>(bad), signal_source_ ? static_cast<double>(*signal_source_) : 0.0};
-  parallel::max_in_place(m, 3);
+  double m[5] = {wave, static_cast<double>(bad), signal_source_ ? static_cast<double>(*signal_source_) : 0.0,
+                 strain, contact};
+  parallel::max_in_place(m, 5);
   lagrangian_modulus_max_ = m[0];
   bad_particle_ = static_cast<std::int64_t>(m[1]);
   if (m[2] != 0.0) agreed_signal_ = static_cast<std::sig_atomic_t>(m[2]);
+  strain_increment_max_ = m[3];
+  contact_rate_ = m[4];
   // This rank's share; summed across ranks at the outputs (not bitwise the one-rank sum: its order
   // changes with the partition, docs/method.md).
   if constexpr (Law::has_history) plastic_dissipation_ += dissipation;
@@ -584,13 +643,13 @@ void TotalLagrangianSolid<dim, Law>::start_distributed()
   }
   halo.start(weighted_displacement_.data());
   halo.finish();
-  double energy = 0.0, dissipation = 0.0, wave = 0.0;
+  double energy = 0.0, dissipation = 0.0, wave = 0.0, strain = 0.0;  // strain: not committed here
   std::int64_t bad = -1;
-#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave)
+#pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave, strain)
   for (std::int64_t i = 0; i < n_owned; ++i) {
     const std::size_t a = static_cast<std::size_t>(owned[i]);
     deformation_at(a);
-    stress_at<true>(a, false, energy, dissipation, bad, wave);
+    stress_at<true>(a, false, energy, dissipation, bad, wave, strain);
   }
   double m[2] = {wave, static_cast<double>(bad)};
   parallel::max_in_place(m, 2);
@@ -608,6 +667,7 @@ void TotalLagrangianSolid<dim, Law>::start_distributed()
     if (gravity_) acc[a] += g_;  // Eq. (10)
     if (any_fixed_ && fixed_[a]) acc[a].setZero();
   }
+  update_contact_rate();
 }
 
 template <int dim, class Law>
@@ -676,10 +736,7 @@ std::pair<double, double> TotalLagrangianSolid<dim, Law>::exchange_outputs()
     std::memcpy(static_cast<void*>(&v[a]), o + sizeof(Point), sizeof(Point));
     std::memcpy(&W[a], o + 2 * sizeof(Point), sizeof(double));
   }
-  double energy = 0.0;
-#pragma omp parallel for schedule(static) reduction(+ : energy)
-  for (std::size_t a = 0; a < n; ++a) energy += nodes_.volume[a] * W[a];  // strain_energy()'s loop
-  return {energy, eps_max};
+  return {volume_weighted_sum(nodes_.volume, W), eps_max};  // strain_energy()'s sum
 }
 
 template <int dim, class Law>
@@ -741,7 +798,18 @@ double TotalLagrangianSolid<dim, Law>::current_stable_dt() const
   // the last stress pass (the state x^n the next step starts from). A non-finite state (det F <= 0
   // somewhere) has been reported by check_state; keep the step finite until then.
   const double c_L = std::sqrt(lagrangian_modulus_max_ / scene_.material.density);
-  return std::isfinite(c_L) && c_L > 0.0 ? courant_ * step_factor_ * kernel_.h() / c_L : dt_;
+  double dt = std::isfinite(c_L) && c_L > 0.0 ? courant_ * step_factor_ * kernel_.h() / c_L : dt_;
+  // The strain-increment bound (sph/stable_step.h, "strain increment"): the last step's largest
+  // |Delta ln lambda_min| scaled to epsilon, dt <= epsilon dt_last / increment, and the wall
+  // contact's, dt <= 1 / max_a (u_a / (g_a + epsilon dx)). An accuracy bound, not a stability one.
+  double strain_dt = std::numeric_limits<double>::infinity();
+  if (strain_increment_max_ > 0.0 && last_dt_ > 0.0) strain_dt = strain_increment_limit_ * last_dt_ / strain_increment_max_;
+  if (contact_rate_ > 0.0) strain_dt = std::min(strain_dt, 1.0 / contact_rate_);
+  if (strain_dt < dt) {
+    ++strain_bound_steps_;
+    return strain_dt;
+  }
+  return dt;
 }
 
 template <int dim, class Law>
@@ -862,6 +930,7 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
         deformation_and_stress(false);
         check_state(0, 0.0);
         accelerations();
+        update_contact_rate();
       },
       distributed ? io::CheckpointRanks{parallel::rank(), parallel::size(), [this] { gather_checkpoint_state(); }}
                   : io::CheckpointRanks{});
@@ -958,6 +1027,8 @@ nlohmann::json TotalLagrangianSolid<dim, Law>::run(const RunOptions& options)
   j["neighbours_mean"] = grad_.rows.mean_row_size();
   j["smoothing_length_m"] = kernel_.h();
   j["courant"] = courant_;
+  j["strain_increment"] = strain_increment_limit_;
+  j["steps_set_by_strain_increment"] = strain_bound_steps_;
   j["step_factor_beta"] = step_factor_;
   j["operator_weight_max"] = *std::max_element(operator_weight_.begin(), operator_weight_.end());
   if (limit.index >= 0) {  // where the step of the final state is set (io/step_limit.h, docs/outputs.md)

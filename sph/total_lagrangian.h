@@ -153,7 +153,8 @@ class TotalLagrangianSolid {
   /// waiting between two row gathers (docs/method.md, "Where the time goes").
   void deformation_at(std::size_t a);
   template <bool with_energy>
-  void stress_at(std::size_t a, bool commit, double& energy, double& dissipation, std::int64_t& bad, double& wave);
+  void stress_at(std::size_t a, bool commit, double& energy, double& dissipation, std::int64_t& bad, double& wave,
+                 double& strain);
   Point internal_acceleration_at(std::size_t a) const;
   /// step_to's passes in one parallel region (kick + drift + wall + y, F + stress, force + gravity +
   /// fixed + kick; two barriers), used when no hourglass control and no manufactured source is set.
@@ -171,6 +172,9 @@ class TotalLagrangianSolid {
   void exchange_hourglass_fields();
   /// The initial F, stress and accelerations over the owned rows (the serial run's start()).
   void start_distributed();
+  /// contact_rate_ of the committed x, v over this rank's particles, max-reduced over the ranks
+  /// (the start and the general step; the fused steps reduce it in their last loop).
+  void update_contact_rate();
   /// Collective: the owned x, v, F and history of every rank into rank 0's arrays (checkpoints).
   void gather_to_root();
   /// Collective, at an output (issue 14 item 3; parallel/output_piece.h): x, v, F and history of
@@ -201,6 +205,14 @@ class TotalLagrangianSolid {
   double dt_ = 0.0, wave_speed_ = 0.0;
   double step_factor_ = 0.0, courant_ = 0.0, lagrangian_modulus_max_ = 0.0;  ///< the stable step (stable_step.h)
   std::vector<double> operator_weight_;  ///< w_a >= 1 of operator_row_weights (stable_step.h), per particle
+  /// The strain-increment bound of the step (sph/stable_step.h, "strain increment"): per particle
+  /// lambda_max(C^-1) of the committed F (materials/wave_speed.h), the largest |Delta ln lambda_min|
+  /// of the last committed step, that step's length, and the bound's increment epsilon.
+  std::vector<double> stretch_memory_;
+  double strain_increment_max_ = 0.0, last_dt_ = 0.0, strain_increment_limit_ = 0.0;
+  /// max_a of RigidWall::contact_rate at the committed state (0 without a wall), and epsilon dx.
+  double contact_rate_ = 0.0, contact_length_ = 0.0;
+  mutable long strain_bound_steps_ = 0;  ///< current_stable_dt calls the strain-increment bound decided
   std::int64_t bad_particle_ = -1;
   std::vector<std::string> passes_;
   std::optional<RigidWall<dim>> wall_;  ///< rigid_wall pass, only when scene.boundary.wall

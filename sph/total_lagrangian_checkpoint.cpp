@@ -13,6 +13,7 @@
 // (the halo and partition are rebuilt from the case) the state is the same, and the dissipation
 // total goes to rank 0: its later sums differ from the uninterrupted run's by rounding only.
 #include "io/run_checkpoint.h"
+#include "materials/wave_speed.h"
 #include "parallel/halo.h"
 #include "parallel/state_gather.h"
 #include "sph/total_lagrangian.h"
@@ -32,6 +33,15 @@ void TotalLagrangianSolid<dim, Law>::checkpoint(io::StateArchive& ar)
   ar.field("sph.time", time_);
   ar.field("sph.bad_particle", bad_particle_);
   ar.field("sph.lagrangian_modulus_max", lagrangian_modulus_max_);  // the next step's stable step (sph/stable_step.h)
+  // The strain-increment bound of the next step (sph/stable_step.h), and the stretch memory it
+  // compares the next state with: lambda_max(C^-1) of the committed F, recomputed on a restore.
+  ar.field("sph.strain_increment_max", strain_increment_max_);
+  ar.field("sph.last_step", last_dt_);
+  ar.field("sph.contact_rate", contact_rate_);
+  ar.field("sph.strain_bound_steps", strain_bound_steps_);  // summary.json steps_set_by_strain_increment
+  if (!ar.saving())
+    for (std::size_t a = 0; a < F.size(); ++a)
+      stretch_memory_[a] = materials::inverse_stretch_squared_bound(materials::embed_plane_strain<dim>(F[a]));
 }
 
 template <int dim, class Law>

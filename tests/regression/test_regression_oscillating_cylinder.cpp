@@ -100,10 +100,14 @@ void check_solver(const std::string& solver)
   // Analytic rigid motion of the top before the base wave arrives (t <= 0.05 s < L / c_p).
   nlohmann::json scalars;
   scalars[solver + ".early_tip_error_rel"] = early_tip_error(dir, solver, 1.88, 0.05);
-  // Second order in dt: the same run at half the solvers' default safety factor (sph::kSphCourant 0.8,
-  // fem::kFemCourant 0.5; the cylinder's strains are small, so the state-based step stays nearly constant).
+  // Second order in dt: the same run at half the step, i.e. half of every bound of the solver's step
+  // rule: the safety factor (sph::kSphCourant 0.8, fem::kFemCourant 0.5; the cylinder's strains are
+  // small, so the state-based step stays nearly constant) and, for the SPH solid, the strain increment
+  // per step (sph::kSphStrainIncrement 0.01, which sets about one step in seven at h = 0.16 m: halving
+  // alpha alone leaves those steps as they were, and the measured order fell to 1.2).
   const std::string half =
-      run(solver, solver + "_half_dt", solver == "sph" ? "--set time.courant=0.4" : "--set time.courant=0.25");
+      run(solver, solver + "_half_dt",
+          solver == "sph" ? "--set time.courant=0.4 --set time.strain_increment=0.005" : "--set time.courant=0.25");
   const double e1 = energy_error(dir, solver), e2 = energy_error(half, solver);
   scalars[solver + ".energy_error_dt_order"] = std::log2(e1 / e2);
   std::cout << fmt::format("[ info     ] {} energy error {:.4e} (default Courant), {:.4e} (half of it)\n", solver, e1, e2);

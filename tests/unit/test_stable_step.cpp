@@ -150,3 +150,68 @@ TEST(SphStableStep, OperatorWeightsBoundTheScalarOperatorsLargestEigenvalue)
   std::cout << "[ info     ] lambda_max " << lambda << ", Gershgorin bound " << bound << " (ratio " << bound / lambda
             << "), the rule's estimate " << rule << " (ratio " << rule / lambda << ")\n";
 }
+
+// The strain-increment bound of the step (sph/stable_step.h, "strain increment"): an accuracy
+// bound, dt <= epsilon / (the rate of ln lambda_min), beside the stability one.
+TEST(SphStableStep, StrainIncrementBoundsTheNextStepByTheMeasuredRate)
+{
+  // A free box given the homogeneous compression rate v = -D y e_y from F = I. At F = I the stress
+  // and so the accelerations vanish, so the first step is exactly affine: F^1 = diag(1, l, 1),
+  // l = 1 - D dt, and the bound of lambda_min^-2 is exact for it (axisymmetric). The next step must
+  // then be epsilon dt / |Delta ln lambda| with |Delta ln lambda| in the solver's form
+  // tanh(-ln l) = (l^-2 - 1) / (l^-2 + 1): by hand, not from the solver.
+  const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(3, 0.05));
+  const NodeSet<3> nodes = build_node_set<3>(scene);
+  const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
+  sph::TotalLagrangianSolid<3, materials::NeoHookean> solid(scene, nodes, law);
+  solid.deformation_and_stress(false);
+  solid.accelerations();
+  const double dt = solid.current_stable_dt();  // the stability bound at F = I (no step measured yet)
+  const double rate = 2.0 * sph::kSphStrainIncrement / dt;  // twice what the bound allows at this dt
+  for (std::size_t a = 0; a < nodes.size(); ++a) solid.v[a] = Eigen::Vector3d(0.0, -rate * nodes.X[a][1], 0.0);
+  solid.step(dt);
+  const double l = 1.0 - rate * dt, s2 = 1.0 / (l * l);
+  const double increment = (s2 - 1.0) / (s2 + 1.0);
+  // 1e-9: F is exact to ~1e-13 per entry, increment ~0.02 (rounding of a difference of O(1) values).
+  EXPECT_NEAR(solid.current_stable_dt(), sph::kSphStrainIncrement * dt / increment, 1e-9 * dt);
+  // The bound is the rate's: epsilon / D to first order in D dt (here within 2 %, the tanh and the
+  // finite increment), whatever dt measured it.
+  EXPECT_NEAR(solid.current_stable_dt() * rate / sph::kSphStrainIncrement, 1.0, 0.02);
+}
+
+TEST(SphStableStep, WallContactBoundsTheStepBeforeTheImpact)
+{
+  // A box at gap g above a rigid wall approaching it at u: no deformation yet (F = I everywhere),
+  // so the state rule gives the undeformed body's step, while the wall will stop the bottom layer
+  // within any step longer than g / u. The first step must be at most (g + epsilon dx) / u (the
+  // compression the stop imposes on the layer is then at most epsilon), and the bound must not act
+  // on a box moving away.
+  const double dx = 0.05, g = 0.2 * dx, u = 50.0;
+  for (const double sign : {1.0, -1.0}) {
+    const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(
+        3, dx,
+        "[boundary]\nwall = true\nwall_point = [0.0, " + std::to_string(-g) + ", 0.0]\nwall_normal = [0.0, 1.0, 0.0]\n"));
+    const NodeSet<3> nodes = build_node_set<3>(scene);
+    double y_min = 1e30;
+    for (const auto& X : nodes.X) y_min = std::min(y_min, X[1]);
+    ASSERT_NEAR(y_min, 0.0, 1e-12);  // the box's base on y = 0: the gap is g
+    ASSERT_NEAR(nodes.mean_edge_length, dx, 1e-12);  // the contact's length epsilon dx
+    const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
+    sph::TotalLagrangianSolid<3, materials::NeoHookean> solid(scene, nodes, law);
+    const double free_dt = solid.current_stable_dt();
+    ASSERT_GT(free_dt, (g + sph::kSphStrainIncrement * dx) / u);  // else the test would not test the bound
+    for (auto& v : solid.v) v = Eigen::Vector3d(0.0, -sign * u, 0.0);
+    // A step short enough to change nothing else (a rigid translation by u tau: F = I to rounding,
+    // accelerations 0), after which the step measures the state it reached: the bottom layer at
+    // gap g - sign u tau.
+    const double tau = 1e-9 * g / u;
+    solid.deformation_and_stress(false);
+    solid.accelerations();
+    solid.step(tau);
+    if (sign > 0.0)  // 1e-9: the gap is known to rounding of the positions (1e-16 m against 1e-3 m)
+      EXPECT_NEAR(solid.current_stable_dt(), (g - u * tau + sph::kSphStrainIncrement * nodes.mean_edge_length) / u,
+                  1e-9 * free_dt);
+    else
+      EXPECT_NEAR(solid.current_stable_dt(), free_dt, 1e-9 * free_dt);
+  }
+}
