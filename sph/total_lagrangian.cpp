@@ -407,6 +407,7 @@ void TotalLagrangianSolid<dim, Law>::step_to(double t, double dt)
 {
   time_ = t;
   last_dt_ = dt;  // the strain-increment bound's step length (current_stable_dt)
+  if (strain_bound_set_) ++strain_bound_steps_;  // the step the run loop planned from that bound
   if (halo_) return fused_step_distributed(dt);  // MPI, more than one rank (setup_distributed)
   if (!hourglass_ && !mms_) return fused_step(dt);
   // The general composition (hourglass control, manufactured source): one parallel loop per pass.
@@ -551,14 +552,14 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
   double energy = 0.0, dissipation = 0.0, wave = 0.0, strain = 0.0, contact = 0.0;
   const double contact_length = contact_length_;
   std::int64_t bad = -1;
-  auto force_and_kick = [&](std::size_t a, double& contact) __attribute__((always_inline)) {
+  auto force_and_kick = [&](std::size_t a, double& contact_max) __attribute__((always_inline)) {
     Point aa = internal_acceleration_at(a);
     if (hg) aa += hg->force_at(a, nodes_.X, grad_.rows, x, F) / mass[a];
     if (gravity) aa += g_;  // Eq. (10)
     if (fixed && fixed[a]) aa.setZero();
     acc[a] = aa;
     v[a] += half * aa;  // v^{n+1}, for diagnostics
-    if (wall) contact = std::max(contact, wall->contact_rate(x[a], v[a], contact_length));
+    if (wall) contact_max = std::max(contact_max, wall->contact_rate(x[a], v[a], contact_length));  // next step's bound
   };
 #pragma omp parallel reduction(+ : energy, dissipation) reduction(max : bad, wave, strain, contact)
   {
@@ -602,9 +603,9 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
 #pragma omp for schedule(static) nowait
     for (std::int64_t i = 0; i < n_boundary; ++i) force_and_kick(static_cast<std::size_t>(boundary[i]), contact);
   }
-  // One reduction for the three maxima (exact in any order): the stable step's modulus (so every
-  // rank takes the one-rank step), the unstable particle, and the stop signal (so every rank stops
-  // after the same step).
+  // One reduction for the five maxima (exact in any order): the stable step's modulus and the two
+  // rates of its strain-increment bound (so every rank takes the one-rank step), the unstable
+  // particle, and the stop signal (so every rank stops after the same step).
   double m[5] = {wave, static_cast<double>(bad), signal_source_ ? static_cast<double>(*signal_source_) : 0.0,
                  strain, contact};
   parallel::max_in_place(m, 5);
@@ -805,11 +806,8 @@ double TotalLagrangianSolid<dim, Law>::current_stable_dt() const
   double strain_dt = std::numeric_limits<double>::infinity();
   if (strain_increment_max_ > 0.0 && last_dt_ > 0.0) strain_dt = strain_increment_limit_ * last_dt_ / strain_increment_max_;
   if (contact_rate_ > 0.0) strain_dt = std::min(strain_dt, 1.0 / contact_rate_);
-  if (strain_dt < dt) {
-    ++strain_bound_steps_;
-    return strain_dt;
-  }
-  return dt;
+  strain_bound_set_ = strain_dt < dt;
+  return strain_bound_set_ ? strain_dt : dt;
 }
 
 template <int dim, class Law>

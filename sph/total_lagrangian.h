@@ -104,8 +104,9 @@ class TotalLagrangianSolid {
 
   const std::vector<std::string>& passes() const { return passes_; }
   double time_step() const { return dt_; }
-  /// The stable step of the state of the last stress pass, alpha beta h0 / c_L,max
-  /// (sph/stable_step.h), or time.step when set. The run loop asks it before every step.
+  /// The step of the state of the last stress pass: the stable step alpha beta h0 / c_L,max
+  /// (sph/stable_step.h), shortened by the strain-increment bound (the last step's strain rate and
+  /// the wall contact's), or time.step when set. The run loop asks it once before every step.
   double current_stable_dt() const;
   /// max_a w_a rho0 c_L^2 over the particles at the last stress pass [Pa] (materials/wave_speed.h,
   /// w_a the per-particle operator weight of sph/stable_step.h).
@@ -212,7 +213,10 @@ class TotalLagrangianSolid {
   double strain_increment_max_ = 0.0, last_dt_ = 0.0, strain_increment_limit_ = 0.0;
   /// max_a of RigidWall::contact_rate at the committed state (0 without a wall), and epsilon dx.
   double contact_rate_ = 0.0, contact_length_ = 0.0;
-  mutable long strain_bound_steps_ = 0;  ///< current_stable_dt calls the strain-increment bound decided
+  /// Whether the last current_stable_dt was the strain-increment bound's, and the steps taken
+  /// after such an answer (summary.json steps_set_by_strain_increment).
+  mutable bool strain_bound_set_ = false;
+  long strain_bound_steps_ = 0;
   std::int64_t bad_particle_ = -1;
   std::vector<std::string> passes_;
   std::optional<RigidWall<dim>> wall_;  ///< rigid_wall pass, only when scene.boundary.wall
