@@ -93,8 +93,8 @@ class J2Plasticity {
     const double jm1 = det_minus_one(Hd);
     if (!(jm1 > -1.0) || !std::isfinite(jm1)) return failed(updated);
     const double lnJ = std::log1p(jm1);
-    const double Jm23 = std::exp(-2.0 / 3.0 * lnJ);
-    const Mat3 Bt = trial_deviation(F, Hd, Jm23, std::expm1(-2.0 / 3.0 * lnJ), old);  // b̄e_tr - I
+    const double Jm23m1 = isochoric_factor_minus_one(lnJ);
+    const Mat3 Bt = trial_deviation(F, Hd, 1.0 + Jm23m1, Jm23m1, old);  // b̄e_tr - I
     const Mat3 s_tr = mu_ * deviator(Bt);
     const double norm_tr = s_tr.norm();
     const double alpha_n = old.equivalent_plastic_strain;
@@ -123,7 +123,7 @@ class J2Plasticity {
     const Mat3 Finv = FinvT.transpose();
     const Mat3 K = -Finv * Hd;
     const Mat3 X = K + K.transpose() + K * K.transpose() + Finv * B * FinvT;
-    const double J23m1 = std::expm1(2.0 / 3.0 * lnJ);
+    const double J23m1 = -Jm23m1 / (1.0 + Jm23m1);  // J^{2/3} - 1 = 1 / J^{-2/3} - 1, no cancellation
     Mat3 G = (1.0 + J23m1) * X;
     G.diagonal().array() += J23m1;
     updated.inverse_plastic_metric_deviation = 0.5 * (G + G.transpose());
@@ -154,7 +154,8 @@ class J2Plasticity {
   {
     const Mat3 Hd = F - Mat3::Identity();
     const double lnJ = std::log1p(det_minus_one(Hd));
-    const Mat3 B = trial_deviation(F, Hd, std::exp(-2.0 / 3.0 * lnJ), std::expm1(-2.0 / 3.0 * lnJ), h);
+    const double Jm23m1 = isochoric_factor_minus_one(lnJ);
+    const Mat3 B = trial_deviation(F, Hd, 1.0 + Jm23m1, Jm23m1, h);
     return (mu_ * deviator(B)).norm() - kSqrt23 * flow_stress(h.equivalent_plastic_strain);
   }
 
@@ -163,8 +164,8 @@ class J2Plasticity {
   {
     const Mat3 Hd = F - Mat3::Identity();
     const double lnJ = std::log1p(det_minus_one(Hd));
-    return Mat3::Identity() +
-           trial_deviation(F, Hd, std::exp(-2.0 / 3.0 * lnJ), std::expm1(-2.0 / 3.0 * lnJ), h);
+    const double Jm23m1 = isochoric_factor_minus_one(lnJ);
+    return Mat3::Identity() + trial_deviation(F, Hd, 1.0 + Jm23m1, Jm23m1, h);
   }
 
  private:
@@ -177,6 +178,11 @@ class J2Plasticity {
                       A(1, 2) * A(2, 1) - A(0, 2) * A(2, 0);
     return A.trace() + i2 + A.determinant();
   }
+
+  /// J^{-2/3} - 1 from ln J at full relative precision; the law then takes J^{-2/3} as 1 plus it
+  /// and J^{2/3} - 1 as -(J^{-2/3} - 1) / J^{-2/3} (no cancellation either), so the law calls one
+  /// transcendental besides log1p instead of three (exp, expm1, expm1: 4-5 % of a J2 Taylor-bar step).
+  SPHFEM_ALWAYS_INLINE static double isochoric_factor_minus_one(double lnJ) { return std::expm1(-2.0 / 3.0 * lnJ); }
 
   /// b̄e_tr - I = J^{-2/3} (b - I) + (J^{-2/3} - 1) I with b - I = H + H^T + H H^T + F (C_p^{-1} - I) F^T.
   /// A particle that never yielded has C_p^{-1} - I = 0 exactly: its F G F^T (two 3x3 products,
