@@ -34,11 +34,12 @@ std::vector<std::string> short_taylor(const std::string& solver, bool adaptive, 
 
 std::string dir(const std::string& name) { return fs::absolute("checkpoint_runs/" + name).string(); }
 
-/// A finished cut run with a checkpoint, for the refusal tests.
+/// A finished cut run with a checkpoint, for the refusal tests: one per test (ctest runs each test
+/// in its own process, two at a time, so a shared directory was removed under a running test).
 std::string checkpointed_run()
 {
   static const std::string d = [] {
-    const std::string out = dir("refusal_base");
+    const std::string out = dir(std::string("refusal_base_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(out);
     fs::create_directories(out);
     auto args = short_taylor("sph", false);
