@@ -50,16 +50,30 @@ double held_compression_modulus(double mu, double kappa, double s)
          0.5 * kappa * (s * s - 1.0);
 }
 
+/// The neo-Hookean TL-SPH solid on the elastic box of test_scenes.h (spacing 0.05 m), `extra` TOML
+/// appended; scene and node set kept alive beside the solver that refers to them.
+struct BoxSolid {
+  explicit BoxSolid(const std::string& extra = "")
+      : scene(test_support::scene_from_toml(test_support::elastic_box_toml(3, 0.05, extra))),
+        nodes(build_node_set<3>(scene)),
+        solid(scene, nodes, materials::NeoHookean(scene.material.shear_modulus, scene.material.bulk_modulus))
+  {
+  }
+  Scene scene;
+  NodeSet<3> nodes;
+  sph::TotalLagrangianSolid<3, materials::NeoHookean> solid;
+};
+
 }  // namespace
 
 TEST(SphStableStep, CompressedStateScalesTheStepByTheStretch)
 {
   // A box under the homogeneous F = diag(1, s, 1) (Eq. 16 is exact for affine motions): every
   // particle has c_L^2 = M(s) / (rho0 s^2), so dt(s) / dt(1) = s sqrt(M(1) / M(s)) with M by hand.
-  const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(3, 0.05));
-  const NodeSet<3> nodes = build_node_set<3>(scene);
-  const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
-  sph::TotalLagrangianSolid<3, materials::NeoHookean> solid(scene, nodes, law);
+  BoxSolid box;
+  const Scene& scene = box.scene;
+  const NodeSet<3>& nodes = box.nodes;
+  auto& solid = box.solid;
   solid.deformation_and_stress(false);
   const double dt1 = solid.current_stable_dt();
   // Hand value at F = I: alpha beta h0 / c, c = sqrt((K + 4/3 mu) / rho0).
@@ -160,10 +174,9 @@ TEST(SphStableStep, StrainIncrementBoundsTheNextStepByTheMeasuredRate)
   // l = 1 - D dt, and the bound of lambda_min^-2 is exact for it (axisymmetric). The next step must
   // then be epsilon dt / |Delta ln lambda| with |Delta ln lambda| in the solver's form
   // tanh(-ln l) = (l^-2 - 1) / (l^-2 + 1): by hand, not from the solver.
-  const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(3, 0.05));
-  const NodeSet<3> nodes = build_node_set<3>(scene);
-  const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
-  sph::TotalLagrangianSolid<3, materials::NeoHookean> solid(scene, nodes, law);
+  BoxSolid box;
+  const NodeSet<3>& nodes = box.nodes;
+  auto& solid = box.solid;
   solid.deformation_and_stress(false);
   solid.accelerations();
   const double dt = solid.current_stable_dt();  // the stability bound at F = I (no step measured yet)
@@ -188,16 +201,14 @@ TEST(SphStableStep, WallContactBoundsTheStepBeforeTheImpact)
   // on a box moving away.
   const double dx = 0.05, g = 0.2 * dx, u = 50.0;
   for (const double sign : {1.0, -1.0}) {
-    const Scene scene = test_support::scene_from_toml(test_support::elastic_box_toml(
-        3, dx,
-        "[boundary]\nwall = true\nwall_point = [0.0, " + std::to_string(-g) + ", 0.0]\nwall_normal = [0.0, 1.0, 0.0]\n"));
-    const NodeSet<3> nodes = build_node_set<3>(scene);
+    BoxSolid box("[boundary]\nwall = true\nwall_point = [0.0, " + std::to_string(-g) +
+                 ", 0.0]\nwall_normal = [0.0, 1.0, 0.0]\n");
+    const NodeSet<3>& nodes = box.nodes;
+    auto& solid = box.solid;
     double y_min = 1e30;
     for (const auto& X : nodes.X) y_min = std::min(y_min, X[1]);
     ASSERT_NEAR(y_min, 0.0, 1e-12);  // the box's base on y = 0: the gap is g
-    ASSERT_NEAR(nodes.mean_edge_length, dx, 1e-12);  // the contact's length epsilon dx
-    const materials::NeoHookean law(scene.material.shear_modulus, scene.material.bulk_modulus);
-    sph::TotalLagrangianSolid<3, materials::NeoHookean> solid(scene, nodes, law);
+    ASSERT_NEAR(nodes.mean_edge_length, dx, 1e-12);  // the contact's length epsilon dx (BoxSolid's spacing)
     const double free_dt = solid.current_stable_dt();
     ASSERT_GT(free_dt, (g + sph::kSphStrainIncrement * dx) / u);  // else the test would not test the bound
     for (auto& v : solid.v) v = Eigen::Vector3d(0.0, -sign * u, 0.0);
