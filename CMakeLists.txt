@@ -54,6 +54,12 @@ endif()
 
 if(SPHFEM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)
+  # ASan on an AVX-512 host: GCC 12's AVX-512 code for Eigen's fixed-size products segfaults under
+  # ASan in tests that pass natively and under AVX2 (FullPivLU<Matrix3d>, session 10); the ASan tree
+  # keeps AVX2 and FMA, so it checks the same intrinsics paths on any host.
+  if(SPHFEM_SANITIZE STREQUAL "address")
+    add_compile_options($<$<CONFIG:Release>:-mno-avx512f>)
+  endif()
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
