@@ -62,6 +62,9 @@ if(SPHFEM_NATIVE)
   endif()
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# `#pragma omp simd` in headers that translation units without OpenMP include too (the laws'
+# evaluate_lanes): -fopenmp-simd honours the pragma without the OpenMP runtime.
+add_compile_options(-fopenmp-simd)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)

@@ -63,6 +63,7 @@ class J2Plasticity {
     Mat3 inverse_plastic_metric() const { return Mat3::Identity() + inverse_plastic_metric_deviation; }
   };
   static constexpr bool has_history = true;
+  static constexpr bool has_lanes = false;  ///< the return map branches per point: evaluate() only
 
   /// E [Pa], nu [-], initial yield stress sigma_y0 [Pa], linear hardening modulus H [Pa]
   /// (sigma_y = sigma_y0 + H alpha).

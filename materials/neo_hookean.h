@@ -40,6 +40,8 @@ class NeoHookean {
  public:
   using History = NoHistory;
   static constexpr bool has_history = false;
+  /// evaluate_lanes() exists: the solvers may run several points through the law at once.
+  static constexpr bool has_lanes = true;
 
   NeoHookean(double shear_modulus, double bulk_modulus) : mu_(shear_modulus), kappa_(bulk_modulus) {}
 
@@ -65,29 +67,54 @@ class NeoHookean {
     return mu_ * j_minus_two_thirds(J) * (F - (I1 / 3.0) * FinvT) + 0.5 * kappa_ * (J * J - 1.0) * FinvT;
   }
 
-  /// Uniform interface with history-dependent laws (history unused).
+  /// Uniform interface with history-dependent laws (history unused). The arithmetic is point()'s,
+  /// the same as evaluate_lanes() runs lane by lane.
   SPHFEM_ALWAYS_INLINE StressResponse evaluate(const Mat3& F, const History&, History&) const
   {
-    const double J = F.determinant();
-    if (!(J > 0.0)) {
-      const double nan = std::numeric_limits<double>::quiet_NaN();
-      return {Mat3::Constant(nan), nan, 0.0};
-    }
-    const Mat3 FinvT = F.inverse().transpose();
-    const double I1 = F.squaredNorm();
-    const double Jm23 = j_minus_two_thirds(J);
+    double f[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) f[i][k] = F(i, k);
+    const Point pt = point(f);
     StressResponse r;
-    r.P = mu_ * Jm23 * (F - (I1 / 3.0) * FinvT) + 0.5 * kappa_ * (J * J - 1.0) * FinvT;
-    r.energy_density = 0.5 * mu_ * (Jm23 * I1 - 3.0) + 0.25 * kappa_ * (J * J - 1.0 - 2.0 * std::log(J));
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) r.P(i, k) = pt.P[i][k];
+    r.energy_density = pt.J > 0.0 ? energy_density(pt) : std::numeric_limits<double>::quiet_NaN();
     r.dissipation_density = 0.0;
-    // materials/wave_speed.h with b̄ = J^-2/3 F F^T: mu_bar = mu J^-2/3 I1 / 3,
-    // |s|_F = mu J^-2/3 |b - I1 / 3 I|, p = kappa/2 (J^2 - 1).
-    // |dev b| from the deviator itself: tr(b^2) - I1^2 / 3 cancels to 1e-16 / 1e-8 at F = I.
-    Mat3 dev_b = F * F.transpose();
-    dev_b.diagonal().array() -= I1 / 3.0;
-    const double s_norm = mu_ * Jm23 * dev_b.norm();
-    r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * Jm23 * I1 / 3.0, s_norm, 0.5 * kappa_ * (J * J - 1.0));
+    r.wave_modulus = pt.wave;
     return r;
+  }
+
+  /// evaluate() at N points at once, one point per lane l of the structure-of-arrays blocks
+  /// F[i][k][l] -> P[i][k][l], wave[l] (StressResponse::wave_modulus) and, when `energy` is not
+  /// null, energy[l]. The lane loop vectorises (an FE element's 8 Gauss points fill one AVX-512
+  /// register; the scalar evaluate() of an element's points ran at a third of the SIMD width and
+  /// spent 80 % of an FE step in this law: docs/method.md, "Per-step speed"); the energy's log runs
+  /// after it, only when asked for (outputs). det F <= 0 gives a NaN stress, as evaluate().
+  /// One compiled copy (noinline, noclone) for every caller in a binary: inlined, each caller's
+  /// loop was vectorised and contracted into FMAs in its own way, and the serial and the MPI
+  /// passes of the TL-SPH solid, which must agree bit for bit, differed in the last bits.
+  template <int N>
+  __attribute__((noinline, noclone)) void evaluate_lanes(const double (&F)[3][3][N], double (&P)[3][3][N], double (&wave)[N],
+                                           double* energy) const
+  {
+    alignas(64) double J[N], I1[N], Jm23[N];
+#pragma omp simd
+    for (int l = 0; l < N; ++l) {
+      double f[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) f[i][k] = F[i][k][l];
+      const Point pt = point(f);
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) P[i][k][l] = pt.P[i][k];
+      wave[l] = pt.wave;
+      J[l] = pt.J;
+      I1[l] = pt.I1;
+      Jm23[l] = pt.Jm23;
+    }
+    if (energy)
+      for (int l = 0; l < N; ++l)
+        energy[l] = J[l] > 0.0 ? energy_density(Point{{}, 0.0, J[l], I1[l], Jm23[l]})
+                               : std::numeric_limits<double>::quiet_NaN();
   }
 
   /// M_tau of the state (StressResponse::wave_modulus; materials/wave_speed.h).
@@ -99,10 +126,60 @@ class NeoHookean {
 
  private:
   /// J^(-2/3) through cube_root (std::pow took 10 % of an FE step, std::cbrt 9 %).
-  static double j_minus_two_thirds(double J)
+  SPHFEM_ALWAYS_INLINE static double j_minus_two_thirds(double J)
   {
     const double c = cube_root(J);
     return 1.0 / (c * c);
+  }
+
+  /// The response at one point in plain scalars, branch-free (a select for det F <= 0), so that a
+  /// loop over points vectorises (evaluate_lanes) and evaluate() runs the same arithmetic.
+  struct Point {
+    double P[3][3];
+    double wave, J, I1, Jm23;
+  };
+  SPHFEM_ALWAYS_INLINE Point point(const double (&f)[3][3]) const
+  {
+    // cof(F)_ik = dJ / dF_ik, F^-T = cof(F) / J.
+    double c[3][3];
+    for (int i = 0; i < 3; ++i) {
+      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+      for (int k = 0; k < 3; ++k) {
+        const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+        c[i][k] = f[i1][k1] * f[i2][k2] - f[i1][k2] * f[i2][k1];
+      }
+    }
+    Point pt;
+    pt.J = f[0][0] * c[0][0] + f[0][1] * c[0][1] + f[0][2] * c[0][2];
+    double I1 = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) I1 += f[i][k] * f[i][k];
+    pt.I1 = I1;
+    const bool ok = pt.J > 0.0;
+    const double J = ok ? pt.J : 1.0;  // keeps the masked lanes' arithmetic finite
+    pt.Jm23 = j_minus_two_thirds(J);
+    // P = mu J^-2/3 (F - I1/3 F^-T) + kappa/2 (J^2 - 1) F^-T  (banner)
+    const double a = mu_ * pt.Jm23, p = 0.5 * kappa_ * (J * J - 1.0);
+    const double b = (p - a * (I1 / 3.0)) / J;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) pt.P[i][k] = ok ? a * f[i][k] + b * c[i][k] : nan;
+    // materials/wave_speed.h with b̄ = J^-2/3 F F^T: mu_bar = mu J^-2/3 I1 / 3,
+    // |s|_F = mu J^-2/3 |b - I1 / 3 I|, p = kappa/2 (J^2 - 1). |dev b| from the deviator itself:
+    // tr(b^2) - I1^2 / 3 cancels to 1e-16 / 1e-8 at F = I.
+    double bb[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) bb[i][k] = f[i][0] * f[k][0] + f[i][1] * f[k][1] + f[i][2] * f[k][2];
+    const double d0 = bb[0][0] - I1 / 3.0, d1 = bb[1][1] - I1 / 3.0, d2 = bb[2][2] - I1 / 3.0;
+    const double dev2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (bb[0][1] * bb[0][1] + bb[0][2] * bb[0][2] + bb[1][2] * bb[1][2]);
+    pt.wave = ok ? kirchhoff_wave_modulus(kappa_, a * I1 / 3.0, a * std::sqrt(dev2), p) : 0.0;
+    return pt;
+  }
+
+  /// W of the banner at a point with J > 0.
+  double energy_density(const Point& pt) const
+  {
+    return 0.5 * mu_ * (pt.Jm23 * pt.I1 - 3.0) + 0.25 * kappa_ * (pt.J * pt.J - 1.0 - 2.0 * std::log(pt.J));
   }
 
   double mu_;

@@ -51,14 +51,18 @@ inline Eigen::Matrix<double, dim, dim> restrict_plane_strain(const Mat3& A)
 /// Cauchy stress from the first Piola-Kirchhoff stress, Eq. (19): J sigma = P F^T.
 /// Cube root of a positive normal double: exponent/3 bit guess (within ~5 %), then three Halley
 /// steps y <- y (y^3 + 2x) / (2y^3 + x) (cubic convergence: 5e-2 -> 1e-5 -> 1e-15 -> rounding);
-/// within 1e-15 of std::cbrt, at less than half its cost (the FE F-bar factor runs it 8 times per element and step, the neo-Hookean J^(-2/3) once per
-/// particle / Gauss point).
+/// within 1e-15 of std::cbrt, at less than half its cost (the FE F-bar factor runs it 8 times per
+/// element and step, the neo-Hookean J^(-2/3) once per particle / Gauss point). The guess divides
+/// the high 32 bits of x only (a 32-bit division by a constant is a multiply in SIMD lanes, a 64-bit
+/// one has no vector form), so the loops that call it vectorise (NeoHookean::evaluate_lanes); the
+/// dropped low word moves the guess by 2^-20 relative, which the first Halley step absorbs.
 /// Non-positive or non-finite x give garbage, which only happens with det F <= 0 (flagged).
 inline double cube_root(double x)
 {
   std::uint64_t bits;
   std::memcpy(&bits, &x, sizeof bits);
-  bits = bits / 3 + 0x2A9F7893782DA1CEull;
+  const std::uint32_t hi = static_cast<std::uint32_t>(bits >> 32) / 3u + 0x2A9F7893u;
+  bits = static_cast<std::uint64_t>(hi) << 32;
   double y;
   std::memcpy(&y, &bits, sizeof y);
   for (int k = 0; k < 3; ++k) {

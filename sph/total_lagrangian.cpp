@@ -290,8 +290,7 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t 
                                                                     double& wave, double& strain)
 {
   // P_a = dW/dF (Eq. 18) at F_a of deformation_at(a), and Q_a.
-  const Mat& Fa = F[a];
-  const Mat3 F3 = materials::embed_plane_strain<dim>(Fa);
+  const Mat3 F3 = materials::embed_plane_strain<dim>(F[a]);
   materials::StressResponse r;
   if constexpr (Law::has_history)  // in place on commit (the law allows aliasing): no copy, no swap
     r = law_.evaluate(F3, history_[a], commit ? history_[a] : history_new_[a]);
@@ -299,22 +298,74 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t 
     History h;
     r = law_.evaluate(F3, h, h);
   }
-  set_stress(a, materials::restrict_plane_strain<dim>(r.P));  // Eq. (18)
+  commit_stress<with_energy>(a, F3, r.P, r.energy_density, r.dissipation_density, r.wave_modulus, commit, energy,
+                             dissipation, bad, wave, strain);
+}
+
+template <int dim, class Law>
+template <bool with_energy>
+SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::commit_stress(std::size_t a, const Mat3& F3, const Mat3& P3,
+                                                                        double energy_density,
+                                                                        double dissipation_density,
+                                                                        double wave_modulus, bool commit,
+                                                                        double& energy, double& dissipation,
+                                                                        std::int64_t& bad, double& wave,
+                                                                        double& strain)
+{
+  set_stress(a, materials::restrict_plane_strain<dim>(P3));  // Eq. (18)
   const double V = nodes_.volume[a];
-  if constexpr (with_energy) energy += V * r.energy_density;
-  dissipation += V * r.dissipation_density;
+  if constexpr (with_energy) energy += V * energy_density;
+  dissipation += V * dissipation_density;
   // Both laws return a NaN stress for det F <= 0 or a non-finite F.
-  if (!std::isfinite(r.P.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
+  if (!std::isfinite(P3.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
   // The stable step of the state (sph/stable_step.h): max_a w_a rho0 c_L^2 (materials/wave_speed.h,
-  // w_a the particle's operator weight), while r and F3 are in registers.
+  // w_a the particle's operator weight), while the response and F3 are in registers.
   const double s2 = materials::inverse_stretch_squared_bound(F3);  // lambda_min^-2 (bound)
-  wave = std::max(wave, operator_weight_[a] * (s2 * r.wave_modulus));  // lagrangian_wave_modulus(F3, M)
+  wave = std::max(wave, operator_weight_[a] * (s2 * wave_modulus));  // lagrangian_wave_modulus(F3, M)
   // The strain increment of the committed step (sph/stable_step.h): |Delta ln lambda_min| from the
   // stored bound of the previous state, tanh(|Delta ln s2| / 2) = |s2 - s2_old| / (s2 + s2_old).
   if (commit) {
     const double s2_old = stretch_memory_[a];
     strain = std::max(strain, std::abs(s2 - s2_old) / (s2 + s2_old));
     stretch_memory_[a] = s2;
+  }
+}
+
+template <int dim, class Law>
+template <bool with_energy, class Ids>
+SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::deformation_and_stress_block(const Ids& ids, int m,
+                                                                                       bool commit, double& energy,
+                                                                                       double& dissipation,
+                                                                                       std::int64_t& bad,
+                                                                                       double& wave, double& strain)
+{
+  // F of the block's particles first, then their laws: the laws' long dependency chains (cube
+  // root, divisions) overlap out of order instead of waiting between two row gathers.
+  for (int l = 0; l < m; ++l) deformation_at(ids[l]);
+  if constexpr (Law::has_lanes) {
+    static_assert(!Law::has_history, "the lanes carry no history");
+    // One SIMD lane per particle (NeoHookean::evaluate_lanes: the arithmetic of its evaluate(),
+    // to a few ulp, and a lane's numbers depend on its own F only, so a particle gets the same bits
+    // in any block: tests/unit/test_neo_hookean_lanes.cpp); unused lanes get F = I.
+    alignas(64) double F3[3][3][kStressLanes], P3[3][3][kStressLanes], M[kStressLanes], W[kStressLanes];
+    for (int l = 0; l < kStressLanes; ++l) {
+      const Mat3 Fl = l < m ? materials::embed_plane_strain<dim>(F[ids[l]]) : Mat3::Identity();
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) F3[i][k][l] = Fl(i, k);
+    }
+    law_.template evaluate_lanes<kStressLanes>(F3, P3, M, with_energy ? W : nullptr);
+    for (int l = 0; l < m; ++l) {
+      Mat3 Fl, Pl;
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+          Fl(i, k) = F3[i][k][l];
+          Pl(i, k) = P3[i][k][l];
+        }
+      commit_stress<with_energy>(ids[l], Fl, Pl, with_energy ? W[l] : 0.0, 0.0, M[l], commit, energy, dissipation,
+                                 bad, wave, strain);
+    }
+  } else {
+    for (int l = 0; l < m; ++l) stress_at<with_energy>(ids[l], commit, energy, dissipation, bad, wave, strain);
   }
 }
 
@@ -335,11 +386,10 @@ double TotalLagrangianSolid<dim, Law>::deformation_and_stress_pass(bool commit)
 #pragma omp for schedule(static)
     for (std::size_t a = 0; a < n; ++a) y[a].template head<dim>() = V[a] * (x[a] - X[a]);
     // (implicit barrier: row a reads y_b of every neighbour)
-#pragma omp for schedule(static) nowait
-    for (std::size_t a = 0; a < n; ++a) deformation_at(a);
-    // (no barrier: the same static schedule of the same n gives this thread the same a next)
 #pragma omp for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) stress_at<with_energy>(a, commit, energy, dissipation, bad, wave, strain);
+    for (std::size_t b = 0; b < stress_blocks(n); ++b)
+      deformation_and_stress_block<with_energy>(Consecutive{b * kStressLanes}, block_size(b, n), commit, energy,
+                                                dissipation, bad, wave, strain);
   }
   bad_particle_ = bad;
   lagrangian_modulus_max_ = wave;
@@ -481,11 +531,10 @@ void TotalLagrangianSolid<dim, Law>::fused_step(double dt)
       y[a].template head<dim>() = V[a] * (x[a] - X[a]);
     }
     // (implicit barrier: row a reads y_b of every neighbour)
-#pragma omp for schedule(static) nowait
-    for (std::size_t a = 0; a < n; ++a) deformation_at(a);
-    // (no barrier: the same static schedule of the same n gives this thread the same a next)
 #pragma omp for schedule(static)
-    for (std::size_t a = 0; a < n; ++a) stress_at<false>(a, true, energy, dissipation, bad, wave, strain);
+    for (std::size_t b = 0; b < stress_blocks(n); ++b)
+      deformation_and_stress_block<false>(Consecutive{b * kStressLanes}, block_size(b, n), true, energy, dissipation,
+                                          bad, wave, strain);
     // (implicit barrier: row a reads Q_b of every neighbour)
 #pragma omp for schedule(static) nowait
     for (std::size_t a = 0; a < n; ++a) {
@@ -575,20 +624,16 @@ void TotalLagrangianSolid<dim, Law>::fused_step_distributed(double dt)
 #pragma omp master
     halo.start(y);
 #pragma omp for schedule(static) nowait
-    for (std::int64_t i = 0; i < n_interior; ++i) {
-      const std::size_t a = static_cast<std::size_t>(interior[i]);
-      deformation_at(a);
-      stress_at<false>(a, true, energy, dissipation, bad, wave, strain);
-    }
+    for (std::size_t b = 0; b < stress_blocks(n_interior); ++b)
+      deformation_and_stress_block<false>(Listed{interior + b * kStressLanes}, block_size(b, n_interior), true, energy,
+                                          dissipation, bad, wave, strain);
 #pragma omp master
     halo.finish();
 #pragma omp barrier
 #pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n_boundary; ++i) {
-      const std::size_t a = static_cast<std::size_t>(boundary[i]);
-      deformation_at(a);
-      stress_at<false>(a, true, energy, dissipation, bad, wave, strain);
-    }
+    for (std::size_t b = 0; b < stress_blocks(n_boundary); ++b)
+      deformation_and_stress_block<false>(Listed{boundary + b * kStressLanes}, block_size(b, n_boundary), true, energy,
+                                          dissipation, bad, wave, strain);
     // (implicit barrier: every owned Q_a is written before it is sent)
 #pragma omp master
     halo.start(Qd);
@@ -647,11 +692,9 @@ void TotalLagrangianSolid<dim, Law>::start_distributed()
   double energy = 0.0, dissipation = 0.0, wave = 0.0, strain = 0.0;  // strain: not committed here
   std::int64_t bad = -1;
 #pragma omp parallel for schedule(static) reduction(+ : energy, dissipation) reduction(max : bad, wave, strain)
-  for (std::int64_t i = 0; i < n_owned; ++i) {
-    const std::size_t a = static_cast<std::size_t>(owned[i]);
-    deformation_at(a);
-    stress_at<true>(a, false, energy, dissipation, bad, wave, strain);
-  }
+  for (std::size_t b = 0; b < stress_blocks(n_owned); ++b)
+    deformation_and_stress_block<true>(Listed{owned.data() + b * kStressLanes}, block_size(b, n_owned), false, energy,
+                                       dissipation, bad, wave, strain);
   double m[2] = {wave, static_cast<double>(bad)};
   parallel::max_in_place(m, 2);
   lagrangian_modulus_max_ = m[0];

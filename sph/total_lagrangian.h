@@ -149,13 +149,41 @@ class TotalLagrangianSolid {
   /// acceleration -T_a / m_a (Eq. 17). `commit`: the law updates the history in place
   /// (history_[a]), else it writes the scratch history_new_[a] and history_ stays.
   /// F_a (Eq. 16) of particle a from the gather of row a; stress_at(a) then evaluates the law at
-  /// F[a]. Two loops (F of a thread's particles, then their laws) instead of one: the laws'
-  /// long dependency chains (cube root, divisions) overlap each other out of order instead of
-  /// waiting between two row gathers (docs/method.md, "Where the time goes").
+  /// F[a], and commit_stress stores P_a, Q_a and adds to the sums and bounds what the response gives.
   void deformation_at(std::size_t a);
   template <bool with_energy>
   void stress_at(std::size_t a, bool commit, double& energy, double& dissipation, std::int64_t& bad, double& wave,
                  double& strain);
+  template <bool with_energy>
+  void commit_stress(std::size_t a, const materials::Mat3& F3, const materials::Mat3& P3, double energy_density,
+                     double dissipation_density,
+                     double wave_modulus, bool commit, double& energy, double& dissipation, std::int64_t& bad,
+                     double& wave, double& strain);
+  /// Every pass over F and the law runs in blocks of kStressLanes particles: F of the block (the
+  /// gathers), then its laws, through the law's evaluate_lanes (one SIMD lane per particle) when
+  /// it has one, else stress_at one by one. `ids[l]`, l < m <= kStressLanes, are the particles.
+  static constexpr int kStressLanes = 8;
+  struct Consecutive {  ///< particles a0, a0 + 1, ...
+    std::size_t a0;
+    std::size_t operator[](int l) const { return a0 + static_cast<std::size_t>(l); }
+  };
+  struct Listed {  ///< particles ids[0], ids[1], ... (a rank's owned, interior or boundary rows)
+    const std::int32_t* ids;
+    std::size_t operator[](int l) const { return static_cast<std::size_t>(ids[l]); }
+  };
+  template <class Count>
+  static std::size_t stress_blocks(Count n)
+  {
+    return (static_cast<std::size_t>(n) + kStressLanes - 1) / kStressLanes;
+  }
+  template <class Count>
+  static int block_size(std::size_t b, Count n)
+  {
+    return static_cast<int>(std::min<std::size_t>(kStressLanes, static_cast<std::size_t>(n) - b * kStressLanes));
+  }
+  template <bool with_energy, class Ids>
+  void deformation_and_stress_block(const Ids& ids, int m, bool commit, double& energy, double& dissipation,
+                                    std::int64_t& bad, double& wave, double& strain);
   Point internal_acceleration_at(std::size_t a) const;
   /// step_to's passes in one parallel region (kick + drift + wall + y, F + stress, force + gravity +
   /// fixed + kick; two barriers), used when no hourglass control and no manufactured source is set.
