@@ -157,9 +157,10 @@ template <int dim, class Law, bool mean_dilatation>
   alignas(64) double T[dim][dim][nq];
   [[maybe_unused]] alignas(64) double p[nq];
   [[maybe_unused]] double p_sum = 0.0;
-  // F-bar factors alpha_q = (Jbar / J_q)^(1/dim), in their own loop so the independent root
-  // iterations of the Gauss points overlap (inside the law loop they would run back to back).
+  // F-bar factors alpha_q = (Jbar / J_q)^(1/dim), in their own loop: one SIMD lane per Gauss
+  // point (materials::cube_root vectorises), instead of 8 root iterations back to back.
   alignas(64) double alphas[nq];
+#pragma omp simd
   for (int q = 0; q < nq; ++q) alphas[q] = mean_dilatation ? detail::dim_root<dim>(Jbar / J[q]) : 1.0;
   if constexpr (Law::has_lanes) {
     // All Gauss points through the law at once (NeoHookean::evaluate_lanes: one SIMD lane each).
