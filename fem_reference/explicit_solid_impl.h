@@ -115,7 +115,7 @@ template <int dim, class Law, bool mean_dilatation>
 {
   constexpr int nv = Q1Geometry<dim>::nv, nq = Q1Geometry<dim>::nq;
   const std::int32_t* cn = g.cell_nodes.data() + c * nv;
-  const double* G = g.grad.data() + c * dim * nv * nq;  // [k][a][q]
+  const double* G = g.cell_gradient_block(c);  // [k][a][q]
   const double* W = g.JxW.data() + c * nq;
   detail::CellSums sums;
 

@@ -3,6 +3,7 @@
 // unit of the solver; explicit instantiation for dim = 2, 3).
 #include <array>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include <deal.II/base/quadrature_lib.h>
@@ -76,10 +77,46 @@ Q1Mesh<dim>::Q1Mesh(const NodeSet<dim>& nodes) : fe(dealii::FE_Q<dim>(1), dim)
 template <int dim>
 std::size_t Q1Geometry<dim>::bytes() const
 {
-  return cell_nodes.size() * 4 + grad.size() * 8 + JxW.size() * 8 + cell_volume.size() * 8 + shape_value.size() * 8 +
+  return cell_nodes.size() * 4 + grad.size() * 8 + cell_gradients.size() * 4 + JxW.size() * 8 + cell_volume.size() * 8 + shape_value.size() * 8 +
          node_offset.size() * 8 + node_slots.size() * 4 + node_patch_volume.size() * 8 + lumped_volume.size() * 8 +
          (node_dofs.size() + dof_node.size() + dof_component.size()) * 4;
 }
+
+namespace {
+
+/// Cells whose reference gradients agree to rounding (translates of one another: every layer of
+/// an extruded node set, every cell of a box) share one copy, the first such cell's
+/// (Q1Geometry::cell_gradients): the explicit step streamed 1.5 kB of gradients a cell (3-D),
+/// which then stay in cache. deal.II computes a translated cell's gradients from its own vertex
+/// coordinates, so they differ from the first cell's in the last bits (no two cells of the shipped
+/// node sets were bitwise equal); blocks are merged when every entry, quantised to
+/// kGradientQuantum of the block's largest |entry|, is the same, i.e. within that of each other.
+constexpr double kGradientQuantum = 1e-11;
+
+template <int dim>
+void share_reference_gradients(Q1Geometry<dim>& g)
+{
+  constexpr std::size_t block = Q1Geometry<dim>::nv * Q1Geometry<dim>::nq * dim;
+  std::map<std::vector<std::int64_t>, std::int32_t> classes;
+  std::vector<double> shared;
+  g.cell_gradients.resize(g.n_cells);
+  std::vector<std::int64_t> key(block);
+  for (std::size_t c = 0; c < g.n_cells; ++c) {
+    const double* G = g.grad.data() + c * block;
+    double scale = 0.0;
+    for (std::size_t i = 0; i < block; ++i) scale = std::max(scale, std::abs(G[i]));
+    const double quantum = kGradientQuantum * scale;
+    for (std::size_t i = 0; i < block; ++i) key[i] = std::llround(G[i] / quantum);
+    key.push_back(std::llround(std::log2(scale) * 1e6));  // blocks of different sizes never share a key
+    const auto [it, added] = classes.try_emplace(key, static_cast<std::int32_t>(classes.size()));
+    key.pop_back();
+    if (added) shared.insert(shared.end(), G, G + block);
+    g.cell_gradients[c] = it->second;
+  }
+  g.grad = std::move(shared);
+}
+
+}  // namespace
 
 template <int dim>
 Q1Geometry<dim> build_q1_geometry(const NodeSet<dim>& nodes)
@@ -135,6 +172,8 @@ Q1Geometry<dim> build_q1_geometry(const NodeSet<dim>& nodes)
       }
     }
   }
+
+  share_reference_gradients(g);
 
   // Node incidence in increasing slot order (fixed summation order).
   g.node_offset.assign(g.n_nodes + 1, 0);

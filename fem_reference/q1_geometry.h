@@ -5,7 +5,8 @@
 // translation unit of the solver that does).
 //
 // Layout (c cell, q Gauss point, a cell vertex in deal.II lexicographic order, k direction):
-//   grad[((c * dim + k) * nv + a) * nq + q] = dN_a/dX_k (X_q)     reference shape gradients
+//   grad[((s * dim + k) * nv + a) * nq + q] = dN_a/dX_k (X_q)     reference shape gradients of
+//                                            s = cell_gradients[c] (cells with identical blocks share one)
 //   JxW[c * nq + q]                          = w_q det(dX/dxi)(X_q)
 // Gauss points run fastest, so the element kernel works on all 2^dim points of a cell at once
 // (one SIMD vector of 8 doubles in 3-D, 4 in 2-D).
@@ -29,7 +30,8 @@ struct Q1Geometry {
 
   std::size_t n_cells = 0, n_nodes = 0;
   std::vector<std::int32_t> cell_nodes;  ///< c * nv + a -> node id (== deal.II vertex index)
-  std::vector<double> grad;              ///< reference shape gradients, layout above
+  std::vector<double> grad;              ///< reference shape gradients, layout above (one block per class)
+  std::vector<std::int32_t> cell_gradients; ///< c -> its block of grad (translated cells share one)
   std::vector<double> JxW;               ///< quadrature weight x Jacobian determinant [m^dim]
   std::vector<double> cell_volume;       ///< V_e = sum_q JxW [m^dim]
   std::vector<std::int64_t> node_offset; ///< CSR offsets into node_slots, n_nodes + 1
@@ -47,7 +49,15 @@ struct Q1Geometry {
 
   std::size_t bytes() const;
   /// dN_a/dX_k at Gauss point q of cell c.
-  double gradient(std::size_t c, int q, int a, int k) const { return grad[((c * dim + k) * nv + a) * nq + q]; }
+  double gradient(std::size_t c, int q, int a, int k) const
+  {
+    return grad[((static_cast<std::size_t>(cell_gradients[c]) * dim + k) * nv + a) * nq + q];
+  }
+  /// The dim * nv * nq gradients of cell c, [k][a][q].
+  const double* cell_gradient_block(std::size_t c) const
+  {
+    return grad.data() + static_cast<std::size_t>(cell_gradients[c]) * dim * nv * nq;
+  }
   /// Reference position X_q of Gauss point q of cell c on the node set the geometry was built on.
   Eigen::Matrix<double, dim, 1> quadrature_point(const NodeSet<dim>& nodes, std::size_t c, int q) const
   {

@@ -128,6 +128,48 @@ TEST(FemMesh, GeometryFactorsAreDealIIs)
   }
 }
 
+namespace {
+
+/// max over cells, Gauss points of |sum_a X_a (x) grad N_a(X_q) - I| with the cell's own vertices
+/// and the gradients the geometry gives the cell (shared or not): 0 to rounding for the right ones.
+template <int dim>
+double reference_identity_error(const NodeSet<dim>& nodes, const fem::Q1Geometry<dim>& g)
+{
+  constexpr int nv = fem::Q1Geometry<dim>::nv, nq = fem::Q1Geometry<dim>::nq;
+  double worst = 0.0;
+  for (std::size_t c = 0; c < g.n_cells; ++c)
+    for (int q = 0; q < nq; ++q) {
+      Eigen::Matrix<double, dim, dim> F = -Eigen::Matrix<double, dim, dim>::Identity();
+      for (int a = 0; a < nv; ++a)
+        for (int i = 0; i < dim; ++i)
+          for (int k = 0; k < dim; ++k) F(i, k) += nodes.X[g.cell_nodes[c * nv + a]][i] * g.gradient(c, q, a, k);
+      worst = std::max(worst, F.cwiseAbs().maxCoeff());
+    }
+  return worst;
+}
+
+}  // namespace
+
+TEST(FemMesh, TranslatedCellsShareOneCopyOfTheirReferenceGradients)
+{
+  // The cylinder's layers are translates along its axis (and the central square's cells of one
+  // another): one gradient block per class, not per cell, and each cell's (shared) gradients must
+  // still reproduce its own reference map, sum_a X_a (x) grad N_a = I at every Gauss point, to
+  // rounding (1e-12: a cell given another class's block is off by O(1), a sharing quantum of
+  // 1e-12 of the block's largest entry times the vertex coordinates ~ 1e-12).
+  const NodeSet<3> cyl = make_cylinder(0.32, 3.24, 0.04);  // 81 layers of 192 cells
+  const fem::Q1Geometry<3> g = fem::build_q1_geometry<3>(cyl);
+  const std::size_t classes = g.grad.size() / (3 * 8 * 8);
+  EXPECT_LE(classes, 2 * 192u);  // measured 201 (a few section cells split at a quantum boundary)
+  EXPECT_GE(classes, 16u);       // the ring's cells differ from one another
+  EXPECT_LT(reference_identity_error(cyl, g), 1e-12);
+  // A jittered box has no two cells alike: every cell keeps its own block.
+  const NodeSet<3> box = jittered_box<3>(0.1, 0.2);
+  const fem::Q1Geometry<3> gb = fem::build_q1_geometry<3>(box);
+  EXPECT_EQ(gb.grad.size(), gb.n_cells * 3 * 8 * 8);
+  EXPECT_LT(reference_identity_error(box, gb), 1e-12);
+}
+
 TEST(FemMesh, InvertedCellIsRejected)
 {
   NodeSet<3> nodes = make_box_divisions<3>(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 1, 1), {2, 1, 1});
