@@ -90,12 +90,15 @@ class NeoHookean {
   /// register; the scalar evaluate() of an element's points ran at a third of the SIMD width and
   /// spent 80 % of an FE step in this law: docs/method.md, "Per-step speed"); the energy's log runs
   /// after it, only when asked for (outputs). det F <= 0 gives a NaN stress, as evaluate().
+  /// `inverse_stretch2` (when not null): materials::inverse_stretch_squared_bound of each lane, from
+  /// the cofactors the stress has anyway (the TL-SPH stable step's lambda_min^-2).
   /// One compiled copy (noinline, noclone) for every caller in a binary: inlined, each caller's
   /// loop was vectorised and contracted into FMAs in its own way, and the serial and the MPI
   /// passes of the TL-SPH solid, which must agree bit for bit, differed in the last bits.
   template <int N>
-  __attribute__((noinline, noclone)) void evaluate_lanes(const double (&F)[3][3][N], double (&P)[3][3][N], double (&wave)[N],
-                                           double* energy) const
+  __attribute__((noinline, noclone)) void evaluate_lanes(const double (&F)[3][3][N], double (&P)[3][3][N],
+                                                         double (&wave)[N], double* energy,
+                                                         double* inverse_stretch2 = nullptr) const
   {
     alignas(64) double J[N], I1[N], Jm23[N];
 #pragma omp simd
@@ -107,13 +110,14 @@ class NeoHookean {
       for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 3; ++k) P[i][k][l] = pt.P[i][k];
       wave[l] = pt.wave;
+      if (inverse_stretch2) inverse_stretch2[l] = pt.inverse_stretch2;
       J[l] = pt.J;
       I1[l] = pt.I1;
       Jm23[l] = pt.Jm23;
     }
     if (energy)
       for (int l = 0; l < N; ++l)
-        energy[l] = J[l] > 0.0 ? energy_density(Point{{}, 0.0, J[l], I1[l], Jm23[l]})
+        energy[l] = J[l] > 0.0 ? energy_density(Point{{}, 0.0, J[l], I1[l], Jm23[l], 0.0})
                                : std::numeric_limits<double>::quiet_NaN();
   }
 
@@ -137,6 +141,7 @@ class NeoHookean {
   struct Point {
     double P[3][3];
     double wave, J, I1, Jm23;
+    double inverse_stretch2;  ///< inverse_stretch_squared_bound(F) (+inf for det F <= 0)
   };
   SPHFEM_ALWAYS_INLINE Point point(const double (&f)[3][3]) const
   {
@@ -173,6 +178,7 @@ class NeoHookean {
     const double d0 = bb[0][0] - I1 / 3.0, d1 = bb[1][1] - I1 / 3.0, d2 = bb[2][2] - I1 / 3.0;
     const double dev2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (bb[0][1] * bb[0][1] + bb[0][2] * bb[0][2] + bb[1][2] * bb[1][2]);
     pt.wave = ok ? kirchhoff_wave_modulus(kappa_, a * I1 / 3.0, a * std::sqrt(dev2), p) : 0.0;
+    pt.inverse_stretch2 = ok ? inverse_stretch_squared_bound(c, J) : std::numeric_limits<double>::infinity();
     return pt;
   }
 

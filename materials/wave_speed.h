@@ -56,22 +56,37 @@ inline double kirchhoff_wave_modulus(double kappa, double mu_bar, double s_norm,
   return kappa + 4.0 / 3.0 * mu_bar + kDeviatorWaveFactor * s_norm + p;
 }
 
-/// Upper bound of lambda_max(C^-1) = 1 / lambda_min^2 (lambda_min the smallest principal stretch)
-/// by the trace bound of the banner; C^-1 = cof(F)^T cof(F) / J^2. Exact for axisymmetric F^T F.
-/// Returns +inf for det F <= 0 or a non-finite F.
-inline double inverse_stretch_squared_bound(const Mat3& F)
+/// The bound below from the cofactor matrix c[i][K] = cof(F)_iK = dJ/dF_iK and J = det F > 0, in
+/// plain scalars (the laws' SIMD lanes call it: NeoHookean::evaluate_lanes). C^-1 = cof(F)^T cof(F)
+/// / J^2, so S_IJ = (c_I . c_J) / J^2 with c_I the columns of the cofactor matrix.
+SPHFEM_ALWAYS_INLINE double inverse_stretch_squared_bound(const double (&c)[3][3], double J)
 {
-  // Rows of cof(F)^T = columns of the cofactor matrix: (F^-1)_{Ji} = cof(F)_{iJ} / J.
-  const Vec3 c0 = F.col(1).cross(F.col(2)), c1 = F.col(2).cross(F.col(0)), c2 = F.col(0).cross(F.col(1));
-  const double J = F.col(0).dot(c0);
-  if (!(J > 0.0) || !std::isfinite(J)) return std::numeric_limits<double>::infinity();
-  // S = F^-1 F^-T has entries S_IJ = (c_I . c_J) / J^2 with c_I the rows of F^-1 times J.
-  const double s00 = c0.squaredNorm(), s11 = c1.squaredNorm(), s22 = c2.squaredNorm();
-  const double s01 = c0.dot(c1), s02 = c0.dot(c2), s12 = c1.dot(c2);
-  const double m = (s00 + s11 + s22) / 3.0;
-  const double tr_s2 = s00 * s00 + s11 * s11 + s22 * s22 + 2.0 * (s01 * s01 + s02 * s02 + s12 * s12);
+  double S[3][3];
+  for (int I = 0; I < 3; ++I)
+    for (int K = 0; K < 3; ++K) S[I][K] = c[0][I] * c[0][K] + c[1][I] * c[1][K] + c[2][I] * c[2][K];
+  const double m = (S[0][0] + S[1][1] + S[2][2]) / 3.0;
+  const double tr_s2 = S[0][0] * S[0][0] + S[1][1] * S[1][1] + S[2][2] * S[2][2] +
+                       2.0 * (S[0][1] * S[0][1] + S[0][2] * S[0][2] + S[1][2] * S[1][2]);
   const double var = std::max(0.0, tr_s2 / 3.0 - m * m);
   return (m + std::sqrt(2.0 * var)) / (J * J);
+}
+
+/// Upper bound of lambda_max(C^-1) = 1 / lambda_min^2 (lambda_min the smallest principal stretch)
+/// by the trace bound of the banner. Exact for axisymmetric F^T F. Returns +inf for det F <= 0 or
+/// a non-finite F.
+inline double inverse_stretch_squared_bound(const Mat3& F)
+{
+  double c[3][3];
+  for (int i = 0; i < 3; ++i) {
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      c[i][k] = F(i1, k1) * F(i2, k2) - F(i1, k2) * F(i2, k1);
+    }
+  }
+  const double J = F(0, 0) * c[0][0] + F(0, 1) * c[0][1] + F(0, 2) * c[0][2];
+  if (!(J > 0.0) || !std::isfinite(J)) return std::numeric_limits<double>::infinity();
+  return inverse_stretch_squared_bound(c, J);
 }
 
 /// rho0 c_L^2 bound: lambda_max(C^-1) M_tau (banner), for any law's response at F.

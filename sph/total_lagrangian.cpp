@@ -298,13 +298,13 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t 
     History h;
     r = law_.evaluate(F3, h, h);
   }
-  commit_stress<with_energy>(a, F3, r.P, r.energy_density, r.dissipation_density, r.wave_modulus, commit, energy,
-                             dissipation, bad, wave, strain);
+  commit_stress<with_energy>(a, r.P, materials::inverse_stretch_squared_bound(F3), r.energy_density,
+                             r.dissipation_density, r.wave_modulus, commit, energy, dissipation, bad, wave, strain);
 }
 
 template <int dim, class Law>
 template <bool with_energy>
-SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::commit_stress(std::size_t a, const Mat3& F3, const Mat3& P3,
+SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::commit_stress(std::size_t a, const Mat3& P3, double s2,
                                                                         double energy_density,
                                                                         double dissipation_density,
                                                                         double wave_modulus, bool commit,
@@ -319,8 +319,7 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::commit_stress(std::siz
   // Both laws return a NaN stress for det F <= 0 or a non-finite F.
   if (!std::isfinite(P3.sum())) bad = std::max<std::int64_t>(bad, static_cast<std::int64_t>(a));
   // The stable step of the state (sph/stable_step.h): max_a w_a rho0 c_L^2 (materials/wave_speed.h,
-  // w_a the particle's operator weight), while the response and F3 are in registers.
-  const double s2 = materials::inverse_stretch_squared_bound(F3);  // lambda_min^-2 (bound)
+  // w_a the particle's operator weight; s2 = lambda_min^-2, inverse_stretch_squared_bound of F_a).
   wave = std::max(wave, operator_weight_[a] * (s2 * wave_modulus));  // lagrangian_wave_modulus(F3, M)
   // The strain increment of the committed step (sph/stable_step.h): |Delta ln lambda_min| from the
   // stored bound of the previous state, tanh(|Delta ln s2| / 2) = |s2 - s2_old| / (s2 + s2_old).
@@ -347,21 +346,19 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::deformation_and_stress
     // One SIMD lane per particle (NeoHookean::evaluate_lanes: the arithmetic of its evaluate(),
     // to a few ulp, and a lane's numbers depend on its own F only, so a particle gets the same bits
     // in any block: tests/unit/test_neo_hookean_lanes.cpp); unused lanes get F = I.
-    alignas(64) double F3[3][3][kStressLanes], P3[3][3][kStressLanes], M[kStressLanes], W[kStressLanes];
+    alignas(64) double F3[3][3][kStressLanes], P3[3][3][kStressLanes], M[kStressLanes], W[kStressLanes],
+        S2[kStressLanes];
     for (int l = 0; l < kStressLanes; ++l) {
       const Mat3 Fl = l < m ? materials::embed_plane_strain<dim>(F[ids[l]]) : Mat3::Identity();
       for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 3; ++k) F3[i][k][l] = Fl(i, k);
     }
-    law_.template evaluate_lanes<kStressLanes>(F3, P3, M, with_energy ? W : nullptr);
+    law_.template evaluate_lanes<kStressLanes>(F3, P3, M, with_energy ? W : nullptr, S2);
     for (int l = 0; l < m; ++l) {
-      Mat3 Fl, Pl;
+      Mat3 Pl;
       for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) {
-          Fl(i, k) = F3[i][k][l];
-          Pl(i, k) = P3[i][k][l];
-        }
-      commit_stress<with_energy>(ids[l], Fl, Pl, with_energy ? W[l] : 0.0, 0.0, M[l], commit, energy, dissipation,
+        for (int k = 0; k < 3; ++k) Pl(i, k) = P3[i][k][l];
+      commit_stress<with_energy>(ids[l], Pl, S2[l], with_energy ? W[l] : 0.0, 0.0, M[l], commit, energy, dissipation,
                                  bad, wave, strain);
     }
   } else {

@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 
 #include "materials/neo_hookean.h"
+#include "materials/wave_speed.h"
 
 using namespace sphfem::materials;
 
@@ -40,7 +41,7 @@ Mat3 random_state(std::mt19937_64& rng)
 
 constexpr int N = 8;
 struct Block {
-  alignas(64) double F[3][3][N], P[3][3][N], wave[N], energy[N];
+  alignas(64) double F[3][3][N], P[3][3][N], wave[N], energy[N], stretch2[N];
   void set(int l, const Mat3& Fl)
   {
     for (int i = 0; i < 3; ++i)
@@ -68,9 +69,15 @@ TEST(NeoHookeanLanes, EveryLaneIsTheScalarEvaluateToRounding)
       if (block == 1 && l == 3) Fs[l].col(0) *= -1.0;  // inverted
       b.set(l, Fs[l]);
     }
-    law.evaluate_lanes<N>(b.F, b.P, b.wave, b.energy);
+    law.evaluate_lanes<N>(b.F, b.P, b.wave, b.energy, b.stretch2);
     for (int l = 0; l < N; ++l) {
       NeoHookean::History h;
+      // The stable step's lambda_min^-2 from the lanes' cofactors (+inf for det F <= 0).
+      const double s2 = inverse_stretch_squared_bound(Fs[l]);
+      if (std::isinf(s2))
+        EXPECT_TRUE(std::isinf(b.stretch2[l])) << "block " << block << " lane " << l;
+      else
+        EXPECT_LE(std::abs(b.stretch2[l] - s2), 4e-15 * s2) << "block " << block << " lane " << l;
       const StressResponse r = law.evaluate(Fs[l], h, h);
       if (block == 1 && l == 3) {
         EXPECT_TRUE(std::isnan(b.P[0][0][l]) && std::isnan(r.P(0, 0)));
