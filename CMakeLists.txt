@@ -65,6 +65,11 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # `#pragma omp simd` in headers that translation units without OpenMP include too (the laws'
 # evaluate_lanes): -fopenmp-simd honours the pragma without the OpenMP runtime.
 add_compile_options(-fopenmp-simd)
+# Clang reports an `omp simd` loop it does not vectorise as a warning (-Wpass-failed); the lanes are
+# tuned for GCC, the release compiler, and stay correct scalar code under Clang (race / fuzz trees).
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_compile_options(-Wno-pass-failed)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)

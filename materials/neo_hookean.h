@@ -96,7 +96,7 @@ class NeoHookean {
   /// loop was vectorised and contracted into FMAs in its own way, and the serial and the MPI
   /// passes of the TL-SPH solid, which must agree bit for bit, differed in the last bits.
   template <int N>
-  __attribute__((noinline, noclone)) void evaluate_lanes(const double (&F)[3][3][N], double (&P)[3][3][N],
+  SPHFEM_ONE_COPY void evaluate_lanes(const double (&F)[3][3][N], double (&P)[3][3][N],
                                                          double (&wave)[N], double* energy,
                                                          double* inverse_stretch2 = nullptr) const
   {

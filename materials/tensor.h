@@ -18,6 +18,13 @@ using Vec3 = Eigen::Vector3d;
 /// loops (GCC otherwise outlines the neo-Hookean update and spills the loop state around the call:
 /// 8 % of a TL-SPH step).
 #define SPHFEM_ALWAYS_INLINE inline __attribute__((always_inline))
+/// One out-of-line copy per binary that no caller's inlining or interprocedural cloning changes
+/// (NeoHookean::evaluate_lanes); Clang has no `noclone` (and does not clone such functions).
+#if defined(__clang__)
+#define SPHFEM_ONE_COPY __attribute__((noinline))
+#else
+#define SPHFEM_ONE_COPY __attribute__((noinline, noclone))
+#endif
 
 inline Mat3 deviator(const Mat3& A) { return A - (A.trace() / 3.0) * Mat3::Identity(); }
 
