@@ -77,7 +77,8 @@ Q1Mesh<dim>::Q1Mesh(const NodeSet<dim>& nodes) : fe(dealii::FE_Q<dim>(1), dim)
 template <int dim>
 std::size_t Q1Geometry<dim>::bytes() const
 {
-  return cell_nodes.size() * 4 + grad.size() * 8 + cell_gradients.size() * 4 + JxW.size() * 8 + cell_volume.size() * 8 + shape_value.size() * 8 +
+  return cell_nodes.size() * 4 + grad.size() * 8 + cell_gradients.size() * 4 + JxW.size() * 8 +
+         cell_volume.size() * 8 + shape_value.size() * 8 +
          node_offset.size() * 8 + node_slots.size() * 4 + node_patch_volume.size() * 8 + lumped_volume.size() * 8 +
          (node_dofs.size() + dof_node.size() + dof_component.size()) * 4;
 }
@@ -91,7 +92,7 @@ namespace {
 /// coordinates, so they differ from the first cell's in the last bits (no two cells of the shipped
 /// node sets were bitwise equal); blocks are merged when every entry, quantised to
 /// kGradientQuantum of the block's largest |entry|, is the same, i.e. within that of each other.
-constexpr double kGradientQuantum = 1e-11;
+constexpr double kGradientQuantum = 1e-12;
 
 template <int dim>
 void share_reference_gradients(Q1Geometry<dim>& g)

@@ -6,7 +6,7 @@
 //
 // Layout (c cell, q Gauss point, a cell vertex in deal.II lexicographic order, k direction):
 //   grad[((s * dim + k) * nv + a) * nq + q] = dN_a/dX_k (X_q)     reference shape gradients of
-//                                            s = cell_gradients[c] (cells with identical blocks share one)
+//                                            s = cell_gradients[c] (translated cells share one block)
 //   JxW[c * nq + q]                          = w_q det(dX/dxi)(X_q)
 // Gauss points run fastest, so the element kernel works on all 2^dim points of a cell at once
 // (one SIMD vector of 8 doubles in 3-D, 4 in 2-D).

@@ -87,8 +87,8 @@ class NeoHookean {
   /// evaluate() at N points at once, one point per lane l of the structure-of-arrays blocks
   /// F[i][k][l] -> P[i][k][l], wave[l] (StressResponse::wave_modulus) and, when `energy` is not
   /// null, energy[l]. The lane loop vectorises (an FE element's 8 Gauss points fill one AVX-512
-  /// register; the scalar evaluate() of an element's points ran at a third of the SIMD width and
-  /// spent 80 % of an FE step in this law: docs/method.md, "Per-step speed"); the energy's log runs
+  /// register; called point by point, the law ran as scalar code and took 80 % of an FE step:
+  /// docs/method.md, "The neo-Hookean law in SIMD lanes"); the energy's log runs
   /// after it, only when asked for (outputs). det F <= 0 gives a NaN stress, as evaluate().
   /// `inverse_stretch2` (when not null): materials::inverse_stretch_squared_bound of each lane, from
   /// the cofactors the stress has anyway (the TL-SPH stable step's lambda_min^-2).
