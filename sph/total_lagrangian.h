@@ -156,8 +156,8 @@ class TotalLagrangianSolid {
                  double& strain);
   template <bool with_energy>
   void commit_stress(std::size_t a, const materials::Mat3& P3, double s2, double energy_density,
-                     double dissipation_density, double wave_modulus, bool commit, double& energy, double& dissipation, std::int64_t& bad,
-                     double& wave, double& strain);
+                     double dissipation_density, double wave_modulus, bool commit, double& energy,
+                     double& dissipation, std::int64_t& bad, double& wave, double& strain);
   /// Every pass over F and the law runs in blocks of kStressLanes particles: F of the block (the
   /// gathers), then its laws, through the law's evaluate_lanes (one SIMD lane per particle) when
   /// it has one, else stress_at one by one. `ids[l]`, l < m <= kStressLanes, are the particles.
