@@ -163,14 +163,24 @@ template <int dim, class Law, bool mean_dilatation>
 #pragma omp simd
   for (int q = 0; q < nq; ++q) alphas[q] = mean_dilatation ? detail::dim_root<dim>(Jbar / J[q]) : 1.0;
   if constexpr (Law::has_lanes) {
-    // All Gauss points through the law at once (NeoHookean::evaluate_lanes: one SIMD lane each).
-    alignas(64) double F3[3][3][nq], P3[3][3][nq], wave[nq], energy[nq];
+    // All Gauss points through the law at once (evaluate_lanes: one SIMD lane each).
+    alignas(64) double F3[3][3][nq], P3[3][3][nq], wave[nq], energy[nq], dissipation[nq] = {};
     for (int i = 0; i < 3; ++i)
       for (int k = 0; k < 3; ++k)
 #pragma omp simd
         for (int q = 0; q < nq; ++q)
           F3[i][k][q] = (i < dim && k < dim) ? alphas[q] * F[i < dim ? i : 0][k < dim ? k : 0][q] : (i == k ? 1.0 : 0.0);
-    law.template evaluate_lanes<nq>(F3, P3, wave, energy);
+    if constexpr (Law::has_history) {
+      const typename Law::History* old_q[nq];
+      typename Law::History* updated_q[nq];
+      for (int q = 0; q < nq; ++q) {
+        old_q[q] = old + q;
+        updated_q[q] = updated + q;
+      }
+      law.template evaluate_lanes<nq>(F3, old_q, updated_q, P3, wave, energy, dissipation);
+    } else {
+      law.template evaluate_lanes<nq>(F3, P3, wave, energy);
+    }
     alignas(64) double PdotF[nq] = {}, Psum[nq] = {};
     for (int i = 0; i < dim; ++i)
       for (int k = 0; k < dim; ++k)
@@ -182,6 +192,7 @@ template <int dim, class Law, bool mean_dilatation>
         }
     for (int q = 0; q < nq; ++q) {
       sums.energy += W[q] * energy[q];
+      sums.dissipation += W[q] * dissipation[q];
       sums.wave_rate = std::max(sums.wave_rate, wave[q]);  // / l_e^2 below (the stable step)
       sums.ok = sums.ok && std::isfinite(energy[q]) && std::isfinite(Psum[q]);
       if constexpr (mean_dilatation) {

@@ -38,9 +38,10 @@
 // sigma_y/mu ~ 1 %), which made that excess O(1) of the dissipation (K + W + D grew 8 % per us).
 //
 // Precision: the law works with deviations from the identity (H = F - I, the stored C_p^{-1} - I,
-// b̄e - I, J - 1 via log1p/expm1), so stresses keep full relative precision at strains of 1e-10; a
-// small-strain limit can then be checked to 1e-8 (tests/unit/test_j2_plasticity.cpp). Forming b̄e
-// from F directly would cost 1e-16/strain of relative accuracy.
+// b̄e - I, J - 1, J^{-2/3} - 1 from the cube root of J, ln J by log1p), so stresses keep full
+// relative precision at strains of 1e-10; a small-strain limit can then be checked to 1e-8
+// (tests/unit/test_j2_plasticity.cpp). Forming b̄e from F directly would cost 1e-16/strain of
+// relative accuracy.
 #pragma once
 
 #include <cmath>
@@ -63,7 +64,9 @@ class J2Plasticity {
     Mat3 inverse_plastic_metric() const { return Mat3::Identity() + inverse_plastic_metric_deviation; }
   };
   static constexpr bool has_history = true;
-  static constexpr bool has_lanes = false;  ///< the return map branches per point: evaluate() only
+  /// evaluate_lanes() exists: the trial state and the elastic response run on several points at
+  /// once (the return map of a yielding point runs per point after them).
+  static constexpr bool has_lanes = true;
 
   /// E [Pa], nu [-], initial yield stress sigma_y0 [Pa], linear hardening modulus H [Pa]
   /// (sigma_y = sigma_y0 + H alpha).
@@ -83,63 +86,107 @@ class J2Plasticity {
   double flow_stress(double alpha) const { return sigma_y0_ + H_ * alpha; }
 
   /// Stress, energy and dissipation at F from the history at t_n; writes the history at t_{n+1}.
-  /// `updated` may alias `old`.
+  /// `updated` may alias `old`. The trial state is trial()'s, the arithmetic evaluate_lanes() runs
+  /// lane by lane; a yielding point then takes the return map of the banner.
   /// Always inlined (as neo_hookean.h): an out-of-line copy is compiled in whichever translation
   /// unit the linker keeps, with that unit's inlining and FMA-contraction choices, so its rounding
   /// changed with unrelated edits to its callers; inlined, the stress stays in registers too.
   SPHFEM_ALWAYS_INLINE StressResponse evaluate(const Mat3& F, const History& old, History& updated) const
   {
-    const Mat3 I = Mat3::Identity();
-    const Mat3 Hd = F - I;
-    const double jm1 = det_minus_one(Hd);
-    if (!(jm1 > -1.0) || !std::isfinite(jm1)) return failed(updated);
-    const double lnJ = std::log1p(jm1);
-    const double Jm23m1 = isochoric_factor_minus_one(lnJ);
-    const Mat3 Bt = trial_deviation(F, Hd, 1.0 + Jm23m1, Jm23m1, old);  // b̄e_tr - I
-    const Mat3 s_tr = mu_ * deviator(Bt);
-    const double norm_tr = s_tr.norm();
-    const double alpha_n = old.equivalent_plastic_strain;
-    const double f_tr = norm_tr - kSqrt23 * flow_stress(alpha_n);
-    const double JUp = 0.5 * kappa_ * jm1 * (2.0 + jm1);                 // J U'(J) = kappa/2 (J^2 - 1)
-    const double U = 0.25 * kappa_ * (jm1 * (2.0 + jm1) - 2.0 * lnJ);    // U(J)
-    const Mat3 FinvT = F.inverse().transpose();
-
-    StressResponse r;
-    if (!(f_tr > 0.0)) {
+    const Trial t = trial(F, old);
+    if (!t.ok) return failed(updated);
+    if (!(t.f_tr > 0.0)) {
       if (&updated != &old) updated = old;
-      Mat3 tau = s_tr;
-      tau.diagonal().array() += JUp;
-      r.P = tau * FinvT;
-      r.energy_density = 0.5 * mu_ * Bt.trace() + U;
+      StressResponse r;
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) r.P(i, k) = t.P[i][k];
+      r.energy_density = elastic_energy_density(t.trB, t.jm1);
       r.dissipation_density = 0.0;
-      r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + Bt.trace() / 3.0), norm_tr, JUp);  // wave_speed.h
+      r.wave_modulus = t.wave;
       return r;
     }
-    const double mu_bar = mu_ * (1.0 + Bt.trace() / 3.0);
-    const double dgamma = f_tr / (2.0 * mu_bar + 2.0 / 3.0 * H_);
-    const Mat3 s = (1.0 - 2.0 * mu_bar * dgamma / norm_tr) * s_tr;
-    Mat3 B = s / mu_;  // b̄e - I = s/mu + beta I, det b̄e = 1
-    B.diagonal().array() += unimodular_shift(B);
-    // C_p^{-1} - I = J^{2/3} F^{-1} (I + B) F^{-T} - I, with F^{-1} = I + K, K = -F^{-1} H.
-    const Mat3 Finv = FinvT.transpose();
-    const Mat3 K = -Finv * Hd;
-    const Mat3 X = K + K.transpose() + K * K.transpose() + Finv * B * FinvT;
-    const double J23m1 = -Jm23m1 / (1.0 + Jm23m1);  // J^{2/3} - 1 = 1 / J^{-2/3} - 1, no cancellation
-    Mat3 G = (1.0 + J23m1) * X;
-    G.diagonal().array() += J23m1;
-    updated.inverse_plastic_metric_deviation = 0.5 * (G + G.transpose());
-    updated.equivalent_plastic_strain = alpha_n + kSqrt23 * dgamma;
+    return plastic_return(F, t, old, updated);
+  }
 
-    Mat3 tau = s;
-    tau.diagonal().array() += JUp;
-    r.P = tau * FinvT;
-    r.energy_density = 0.5 * mu_ * B.trace() + U;
-    // int sigma_y(alpha) dalpha over the update, exact for linear hardening (banner).
-    r.dissipation_density = (sigma_y0_ + 0.5 * H_ * (2.0 * alpha_n + kSqrt23 * dgamma)) * (kSqrt23 * dgamma);
-    // The elastic bound at the returned state (b̄e = I + B, s): the return only softens the
-    // deviatoric tangent (materials/wave_speed.h).
-    r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + B.trace() / 3.0), s.norm(), JUp);
-    return r;
+  /// evaluate() at N points at once, one point per lane l: F[i][k][l], the history at t_n
+  /// `*old[l]` -> P[i][k][l], wave[l] (StressResponse::wave_modulus), `*updated[l]` (may alias
+  /// `old[l]`) and, when not null, energy[l], dissipation[l] and inverse_stretch2[l]
+  /// (materials::inverse_stretch_squared_bound, from the cofactors the stress has anyway).
+  /// The trial state and the elastic response run in SIMD lanes (trial(): cube root, no log or
+  /// exp); every lane whose trial state yields (f_tr > 0) then takes the return map from it, one
+  /// lane at a time (scalar and branchy: the Newton solve for det b̄e = 1; in an impact most points
+  /// load elastically or unload at any step).
+  /// A lane's bits depend on its own F and history only. The energy's log1p runs after the lanes,
+  /// only when asked for (outputs). One compiled copy per binary (NeoHookean::evaluate_lanes).
+  template <int N>
+  SPHFEM_ONE_COPY void evaluate_lanes(const double (&F)[3][3][N], const History* const (&old)[N],
+                                      History* const (&updated)[N], double (&P)[3][3][N], double (&wave)[N],
+                                      double* energy, double* dissipation, double* inverse_stretch2 = nullptr) const
+  {
+    alignas(64) double G[3][3][N], alpha[N];
+    for (int l = 0; l < N; ++l) {
+      const Mat3& Gl = old[l]->inverse_plastic_metric_deviation;
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) G[i][k][l] = Gl(i, k);
+      alpha[l] = old[l]->equivalent_plastic_strain;
+    }
+    // What the return map of a yielding lane takes from its trial state (Trial, less B and P).
+    alignas(64) double s[3][3][N], finvT[3][3][N], trB[N], norm_s[N], f_tr[N], jm1[N], Jm23m1[N], JUp[N];
+    alignas(64) double ok[N];  // 1: det F > 0 and finite (a double: a bool store kept the loop scalar)
+#pragma omp simd
+    for (int l = 0; l < N; ++l) {
+      double f[3][3], g[3][3];
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+          f[i][k] = F[i][k][l];
+          g[i][k] = G[i][k][l];
+        }
+      const Trial t = trial(f, g, alpha[l]);
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+          P[i][k][l] = t.P[i][k];
+          s[i][k][l] = t.s[i][k];
+          finvT[i][k][l] = t.finvT[i][k];
+        }
+      wave[l] = t.wave;
+      if (inverse_stretch2) inverse_stretch2[l] = t.inverse_stretch2;
+      trB[l] = t.trB;
+      norm_s[l] = t.norm_s;
+      f_tr[l] = t.f_tr;
+      jm1[l] = t.jm1;
+      Jm23m1[l] = t.Jm23m1;
+      JUp[l] = t.JUp;
+      ok[l] = t.ok ? 1.0 : 0.0;
+    }
+    for (int l = 0; l < N; ++l) {
+      if (ok[l] != 0.0 && f_tr[l] > 0.0) {  // the return map from the lane's trial state
+        Mat3 Fl;
+        Trial t;
+        for (int i = 0; i < 3; ++i)
+          for (int k = 0; k < 3; ++k) {
+            Fl(i, k) = F[i][k][l];
+            t.s[i][k] = s[i][k][l];
+            t.finvT[i][k] = finvT[i][k][l];
+          }
+        t.trB = trB[l];
+        t.norm_s = norm_s[l];
+        t.f_tr = f_tr[l];
+        t.jm1 = jm1[l];
+        t.Jm23m1 = Jm23m1[l];
+        t.JUp = JUp[l];
+        const StressResponse r = plastic_return(Fl, t, *old[l], *updated[l]);
+        for (int i = 0; i < 3; ++i)
+          for (int k = 0; k < 3; ++k) P[i][k][l] = r.P(i, k);
+        wave[l] = r.wave_modulus;
+        if (energy) energy[l] = r.energy_density;
+        if (dissipation) dissipation[l] = r.dissipation_density;
+        continue;
+      }
+      if (ok[l] != 0.0 && updated[l] != old[l]) *updated[l] = *old[l];
+      if (energy)
+        energy[l] = ok[l] != 0.0 ? elastic_energy_density(trB[l], jm1[l]) : std::numeric_limits<double>::quiet_NaN();
+      if (dissipation) dissipation[l] = 0.0;
+    }
   }
 
   /// M_tau of the state (F, history at t_n) after its update (StressResponse::wave_modulus).
@@ -151,52 +198,152 @@ class J2Plasticity {
 
   /// f = |s| - sqrt(2/3) sigma_y(alpha) of the state (F, history): <= 0 (to rounding) after every
   /// committed update.
-  double yield_function(const Mat3& F, const History& h) const
-  {
-    const Mat3 Hd = F - Mat3::Identity();
-    const double lnJ = std::log1p(det_minus_one(Hd));
-    const double Jm23m1 = isochoric_factor_minus_one(lnJ);
-    const Mat3 B = trial_deviation(F, Hd, 1.0 + Jm23m1, Jm23m1, h);
-    return (mu_ * deviator(B)).norm() - kSqrt23 * flow_stress(h.equivalent_plastic_strain);
-  }
+  double yield_function(const Mat3& F, const History& h) const { return trial(F, h).f_tr; }
 
   /// Isochoric elastic left Cauchy-Green tensor b̄e of the state (F, history).
   Mat3 elastic_left_cauchy_green(const Mat3& F, const History& h) const
   {
-    const Mat3 Hd = F - Mat3::Identity();
-    const double lnJ = std::log1p(det_minus_one(Hd));
-    const double Jm23m1 = isochoric_factor_minus_one(lnJ);
-    return Mat3::Identity() + trial_deviation(F, Hd, 1.0 + Jm23m1, Jm23m1, h);
+    const Trial t = trial(F, h);
+    Mat3 b;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) b(i, k) = (i == k ? 1.0 : 0.0) + t.B[i][k];
+    return b;
   }
 
  private:
   static constexpr double kSqrt23 = 0.81649658092772603273;  // sqrt(2/3)
 
-  /// det(I + A) - 1 = tr A + I2(A) + det A, without the cancellation of det(I + A) - 1.
-  static double det_minus_one(const Mat3& A)
+  /// The trial state of the banner at one point in plain scalars, branch-free (selects for a
+  /// failed point), so that a loop over points vectorises (evaluate_lanes) and evaluate() runs the
+  /// same arithmetic. With H = F - I and G = C_p^{-1} - I:
+  ///   b - I = H + H^T + H H^T + F G F^T,  b̄e_tr - I = J^{-2/3} (b - I) + (J^{-2/3} - 1) I,
+  ///   J^{-2/3} - 1 = -(c - 1)(c + 1) / c^2 with c = J^{1/3} and c - 1 = (J - 1) / (c^2 + c + 1),
+  /// all at full relative precision at small strain (banner, "Precision") and without a
+  /// transcendental (cube_root is Newton-Halley arithmetic). A point that never yielded has G = 0
+  /// exactly, and F G F^T adds exact zeros. F^{-T} = cof F / J.
+  struct Trial {
+    double B[3][3];      ///< b̄e_tr - I
+    double s[3][3];      ///< s_tr = mu dev b̄e_tr
+    double finvT[3][3];  ///< F^{-T}
+    double P[3][3];      ///< the elastic response (J U' I + s_tr) F^{-T} (NaN for a failed point)
+    double trB, norm_s, f_tr, jm1, Jm23m1, JUp, wave, inverse_stretch2;
+    bool ok;  ///< det F > 0 and finite
+  };
+  SPHFEM_ALWAYS_INLINE Trial trial(const double (&f)[3][3], const double (&g)[3][3], double alpha_n) const
   {
-    const double i2 = A(0, 0) * A(1, 1) + A(1, 1) * A(2, 2) + A(0, 0) * A(2, 2) - A(0, 1) * A(1, 0) -
-                      A(1, 2) * A(2, 1) - A(0, 2) * A(2, 0);
-    return A.trace() + i2 + A.determinant();
+    double h[3][3], c[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) h[i][k] = f[i][k] - (i == k ? 1.0 : 0.0);
+    for (int i = 0; i < 3; ++i) {
+      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+      for (int k = 0; k < 3; ++k) {
+        const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+        c[i][k] = f[i1][k1] * f[i2][k2] - f[i1][k2] * f[i2][k1];
+      }
+    }
+    Trial t;
+    // det(I + H) - 1 = tr H + I2(H) + det H, without the cancellation of det F - 1.
+    const double i2 = h[0][0] * h[1][1] + h[1][1] * h[2][2] + h[0][0] * h[2][2] - h[0][1] * h[1][0] -
+                      h[1][2] * h[2][1] - h[0][2] * h[2][0];
+    const double deth = h[0][0] * (h[1][1] * h[2][2] - h[1][2] * h[2][1]) -
+                        h[0][1] * (h[1][0] * h[2][2] - h[1][2] * h[2][0]) +
+                        h[0][2] * (h[1][0] * h[2][1] - h[1][1] * h[2][0]);
+    const double jm1_raw = h[0][0] + h[1][1] + h[2][2] + i2 + deth;
+    t.ok = jm1_raw > -1.0 && jm1_raw < std::numeric_limits<double>::infinity();
+    const double jm1 = t.ok ? jm1_raw : 0.0;  // keeps the masked lanes' arithmetic finite
+    t.jm1 = jm1;
+    const double J = 1.0 + jm1;
+    const double cr = cube_root(J);
+    const double cm1 = jm1 / (cr * cr + cr + 1.0);
+    t.Jm23m1 = -cm1 * (cr + 1.0) / (cr * cr);
+    const double Jm23 = 1.0 + t.Jm23m1;
+    // F G F^T
+    double fg[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) fg[i][k] = f[i][0] * g[0][k] + f[i][1] * g[1][k] + f[i][2] * g[2][k];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const double b = h[i][k] + h[k][i] + (h[i][0] * h[k][0] + h[i][1] * h[k][1] + h[i][2] * h[k][2]) +
+                         (fg[i][0] * f[k][0] + fg[i][1] * f[k][1] + fg[i][2] * f[k][2]);
+        t.B[i][k] = Jm23 * b + (i == k ? t.Jm23m1 : 0.0);
+      }
+    t.trB = t.B[0][0] + t.B[1][1] + t.B[2][2];
+    double s2 = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) {
+        t.s[i][k] = mu_ * (t.B[i][k] - (i == k ? t.trB / 3.0 : 0.0));
+        s2 += t.s[i][k] * t.s[i][k];
+      }
+    t.norm_s = std::sqrt(s2);
+    t.f_tr = t.ok ? t.norm_s - kSqrt23 * flow_stress(alpha_n) : -1.0;
+    t.JUp = 0.5 * kappa_ * jm1 * (2.0 + jm1);  // J U'(J) = kappa/2 (J^2 - 1)
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) t.finvT[i][k] = c[i][k] / J;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const double Pik = (t.s[i][0] + (i == 0 ? t.JUp : 0.0)) * t.finvT[0][k] +
+                           (t.s[i][1] + (i == 1 ? t.JUp : 0.0)) * t.finvT[1][k] +
+                           (t.s[i][2] + (i == 2 ? t.JUp : 0.0)) * t.finvT[2][k];
+        t.P[i][k] = t.ok ? Pik : nan;
+      }
+    t.wave = t.ok ? kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + t.trB / 3.0), t.norm_s, t.JUp) : 0.0;  // wave_speed.h
+    t.inverse_stretch2 = t.ok ? inverse_stretch_squared_bound(c, J) : std::numeric_limits<double>::infinity();
+    return t;
+  }
+  SPHFEM_ALWAYS_INLINE Trial trial(const Mat3& F, const History& h) const
+  {
+    double f[3][3], g[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) {
+        f[i][k] = F(i, k);
+        g[i][k] = h.inverse_plastic_metric_deviation(i, k);
+      }
+    return trial(f, g, h.equivalent_plastic_strain);
   }
 
-  /// J^{-2/3} - 1 from ln J at full relative precision; the law then takes J^{-2/3} as 1 plus it
-  /// and J^{2/3} - 1 as -(J^{-2/3} - 1) / J^{-2/3} (no cancellation either), so the law calls one
-  /// transcendental besides log1p instead of three (exp, expm1, expm1: 4-5 % of a J2 Taylor-bar step).
-  SPHFEM_ALWAYS_INLINE static double isochoric_factor_minus_one(double lnJ) { return std::expm1(-2.0 / 3.0 * lnJ); }
-
-  /// b̄e_tr - I = J^{-2/3} (b - I) + (J^{-2/3} - 1) I with b - I = H + H^T + H H^T + F (C_p^{-1} - I) F^T.
-  /// A particle that never yielded has C_p^{-1} - I = 0 exactly: its F G F^T (two 3x3 products,
-  /// most of this function) is skipped, which leaves b - I bitwise the same (adding a zero).
-  SPHFEM_ALWAYS_INLINE static Mat3 trial_deviation(const Mat3& F, const Mat3& Hd, double Jm23, double Jm23m1,
-                                                   const History& h)
+  /// The return of a yielding trial state t (f_tr > 0): Box 9.1 with det b̄e = 1 (banner).
+  StressResponse plastic_return(const Mat3& F, const Trial& t, const History& old, History& updated) const
   {
-    const Mat3& G = h.inverse_plastic_metric_deviation;
-    Mat3 b = Hd + Hd.transpose() + Hd * Hd.transpose();
-    if (!(G.array() == 0.0).all()) b += F * G * F.transpose();
-    Mat3 B = Jm23 * b;
-    B.diagonal().array() += Jm23m1;
-    return B;
+    Mat3 s_tr, FinvT;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) {
+        s_tr(i, k) = t.s[i][k];
+        FinvT(i, k) = t.finvT[i][k];
+      }
+    const double alpha_n = old.equivalent_plastic_strain;
+    const double mu_bar = mu_ * (1.0 + t.trB / 3.0);
+    const double dgamma = t.f_tr / (2.0 * mu_bar + 2.0 / 3.0 * H_);
+    const Mat3 s = (1.0 - 2.0 * mu_bar * dgamma / t.norm_s) * s_tr;
+    Mat3 B = s / mu_;  // b̄e - I = s/mu + beta I, det b̄e = 1
+    B.diagonal().array() += unimodular_shift(B);
+    // C_p^{-1} - I = J^{2/3} F^{-1} (I + B) F^{-T} - I, with F^{-1} = I + K, K = -F^{-1} H.
+    const Mat3 Finv = FinvT.transpose();
+    const Mat3 K = -Finv * (F - Mat3::Identity());
+    const Mat3 X = K + K.transpose() + K * K.transpose() + Finv * B * FinvT;
+    const double J23m1 = -t.Jm23m1 / (1.0 + t.Jm23m1);  // J^{2/3} - 1 = 1 / J^{-2/3} - 1, no cancellation
+    Mat3 G = (1.0 + J23m1) * X;
+    G.diagonal().array() += J23m1;
+    updated.inverse_plastic_metric_deviation = 0.5 * (G + G.transpose());
+    updated.equivalent_plastic_strain = alpha_n + kSqrt23 * dgamma;
+
+    Mat3 tau = s;
+    tau.diagonal().array() += t.JUp;
+    StressResponse r;
+    r.P = tau * FinvT;
+    r.energy_density = elastic_energy_density(B.trace(), t.jm1);
+    // int sigma_y(alpha) dalpha over the update, exact for linear hardening (banner).
+    r.dissipation_density = (sigma_y0_ + 0.5 * H_ * (2.0 * alpha_n + kSqrt23 * dgamma)) * (kSqrt23 * dgamma);
+    // The elastic bound at the returned state (b̄e = I + B, s): the return only softens the
+    // deviatoric tangent (materials/wave_speed.h).
+    r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + B.trace() / 3.0), s.norm(), t.JUp);
+    return r;
+  }
+
+  /// W = mu/2 tr(b̄e - I) + U(J), U = kappa/4 (J^2 - 1 - 2 ln J), from tr(b̄e - I) and J - 1.
+  double elastic_energy_density(double trB, double jm1) const
+  {
+    return 0.5 * mu_ * trB + 0.25 * kappa_ * (jm1 * (2.0 + jm1) - 2.0 * std::log1p(jm1));
   }
 
   /// beta with det((1 + beta) I + A) = 1 for a (nearly) traceless symmetric A, by Newton on

@@ -342,23 +342,35 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::deformation_and_stress
   // root, divisions) overlap out of order instead of waiting between two row gathers.
   for (int l = 0; l < m; ++l) deformation_at(ids[l]);
   if constexpr (Law::has_lanes) {
-    static_assert(!Law::has_history, "the lanes carry no history");
-    // One SIMD lane per particle (NeoHookean::evaluate_lanes: the arithmetic of its evaluate(),
-    // to a few ulp, and a lane's numbers depend on its own F only, so a particle gets the same bits
-    // in any block: tests/unit/test_neo_hookean_lanes.cpp); unused lanes get F = I.
+    // One SIMD lane per particle (NeoHookean / J2Plasticity::evaluate_lanes: the arithmetic of
+    // their evaluate(), to a few ulp, and a lane's numbers depend on its own F and history only, so
+    // a particle gets the same bits in any block: tests/unit/test_material_lanes.cpp); unused
+    // lanes get F = I (and a history of their own, which they leave as it is).
     alignas(64) double F3[3][3][kStressLanes], P3[3][3][kStressLanes], M[kStressLanes], W[kStressLanes],
-        S2[kStressLanes];
+        S2[kStressLanes], D[kStressLanes] = {};
     for (int l = 0; l < kStressLanes; ++l) {
       const Mat3 Fl = l < m ? materials::embed_plane_strain<dim>(F[ids[l]]) : Mat3::Identity();
       for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 3; ++k) F3[i][k][l] = Fl(i, k);
     }
-    law_.template evaluate_lanes<kStressLanes>(F3, P3, M, with_energy ? W : nullptr, S2);
+    if constexpr (Law::has_history) {
+      // In place on commit (the law allows aliasing), as stress_at.
+      History spare;
+      const History* old[kStressLanes];
+      History* updated[kStressLanes];
+      for (int l = 0; l < kStressLanes; ++l) {
+        old[l] = l < m ? &history_[ids[l]] : &spare;
+        updated[l] = l < m ? (commit ? &history_[ids[l]] : &history_new_[ids[l]]) : &spare;
+      }
+      law_.template evaluate_lanes<kStressLanes>(F3, old, updated, P3, M, with_energy ? W : nullptr, D, S2);
+    } else {
+      law_.template evaluate_lanes<kStressLanes>(F3, P3, M, with_energy ? W : nullptr, S2);
+    }
     for (int l = 0; l < m; ++l) {
       Mat3 Pl;
       for (int i = 0; i < 3; ++i)
         for (int k = 0; k < 3; ++k) Pl(i, k) = P3[i][k][l];
-      commit_stress<with_energy>(ids[l], Pl, S2[l], with_energy ? W[l] : 0.0, 0.0, M[l], commit, energy, dissipation,
+      commit_stress<with_energy>(ids[l], Pl, S2[l], with_energy ? W[l] : 0.0, D[l], M[l], commit, energy, dissipation,
                                  bad, wave, strain);
     }
   } else {
