@@ -162,95 +162,54 @@ template <int dim, class Law, bool mean_dilatation>
   alignas(64) double alphas[nq];
 #pragma omp simd
   for (int q = 0; q < nq; ++q) alphas[q] = mean_dilatation ? detail::dim_root<dim>(Jbar / J[q]) : 1.0;
-  if constexpr (Law::has_lanes) {
-    // All Gauss points through the law at once (evaluate_lanes: one SIMD lane each).
-    alignas(64) double F3[3][3][nq], P3[3][3][nq], wave[nq], energy[nq], dissipation[nq] = {};
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k)
+  // All Gauss points through the law at once (evaluate_lanes: one SIMD lane each).
+  alignas(64) double F3[3][3][nq], P3[3][3][nq], wave[nq], energy[nq], dissipation[nq] = {};
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k)
 #pragma omp simd
-        for (int q = 0; q < nq; ++q)
-          F3[i][k][q] = (i < dim && k < dim) ? alphas[q] * F[i < dim ? i : 0][k < dim ? k : 0][q] : (i == k ? 1.0 : 0.0);
-    if constexpr (Law::has_history) {
-      const typename Law::History* old_q[nq];
-      typename Law::History* updated_q[nq];
-      for (int q = 0; q < nq; ++q) {
-        old_q[q] = old + q;
-        updated_q[q] = updated + q;
-      }
-      law.template evaluate_lanes<nq>(F3, old_q, updated_q, P3, wave, energy, dissipation);
-    } else {
-      law.template evaluate_lanes<nq>(F3, P3, wave, energy);
-    }
-    alignas(64) double PdotF[nq] = {}, Psum[nq] = {};
-    for (int i = 0; i < dim; ++i)
-      for (int k = 0; k < dim; ++k)
-#pragma omp simd
-        for (int q = 0; q < nq; ++q) {
-          T[i][k][q] = alphas[q] * P3[i][k][q];
-          PdotF[q] += P3[i][k][q] * F3[i][k][q];
-          Psum[q] += P3[i][k][q];
-        }
-    for (int q = 0; q < nq; ++q) {
-      sums.energy += W[q] * energy[q];
-      sums.dissipation += W[q] * dissipation[q];
-      sums.wave_rate = std::max(sums.wave_rate, wave[q]);  // / l_e^2 below (the stable step)
-      sums.ok = sums.ok && std::isfinite(energy[q]) && std::isfinite(Psum[q]);
-      if constexpr (mean_dilatation) {
-        p[q] = PdotF[q] * (1.0 / dim);  // Kirchhoff pressure tr(tau) / dim of the in-plane block
-        p_sum += W[q] * p[q];
-      }
-    }
-    if (fields)
       for (int q = 0; q < nq; ++q)
-        for (int i = 0; i < 3; ++i)
-          for (int k = 0; k < 3; ++k) {
-            if (i < dim && k < dim) {
-              fields->F[q](i, k) = F[i][k][q];
-              fields->Fbar[q](i, k) = F3[i][k][q];
-            }
-            fields->P3[q](i, k) = P3[i][k][q];
-          }
-  } else {
+        F3[i][k][q] = (i < dim && k < dim) ? alphas[q] * F[i < dim ? i : 0][k < dim ? k : 0][q] : (i == k ? 1.0 : 0.0);
+  if constexpr (Law::has_history) {
+    const typename Law::History* old_q[nq];
+    typename Law::History* updated_q[nq];
     for (int q = 0; q < nq; ++q) {
-      const double alpha = alphas[q];
-      // Fbar written element by element into the 3x3 the law takes (plane strain: F33 = 1); no
-      // small-matrix temporaries, whose copies cost store-forwarding stalls.
-      materials::Mat3 F3 = materials::Mat3::Identity();
-      for (int i = 0; i < dim; ++i)
-        for (int k = 0; k < dim; ++k) F3(i, k) = alpha * F[i][k][q];
-      const materials::StressResponse r = [&] {
-        if constexpr (Law::has_history) {
-          return law.evaluate(F3, old[q], updated[q]);
-        } else {
-          typename Law::History h;
-          return law.evaluate(F3, h, h);
-        }
-      }();
-      sums.energy += W[q] * r.energy_density;
-      sums.dissipation += W[q] * r.dissipation_density;
-      sums.wave_rate = std::max(sums.wave_rate, r.wave_modulus);  // / l_e^2 below (the stable step)
-      double PdotF = 0.0, Psum = 0.0;
-      for (int i = 0; i < dim; ++i)
-        for (int k = 0; k < dim; ++k) {
-          T[i][k][q] = alpha * r.P(i, k);
-          PdotF += r.P(i, k) * F3(i, k);
-          Psum += r.P(i, k);
-        }
-      sums.ok = sums.ok && std::isfinite(r.energy_density) && std::isfinite(Psum);
-      if constexpr (mean_dilatation) {
-        p[q] = PdotF * (1.0 / dim);  // Kirchhoff pressure tr(tau) / dim of the in-plane block
-        p_sum += W[q] * p[q];
+      old_q[q] = old + q;
+      updated_q[q] = updated + q;
+    }
+    law.template evaluate_lanes<nq>(F3, old_q, updated_q, P3, wave, energy, dissipation);
+  } else {
+    law.template evaluate_lanes<nq>(F3, P3, wave, energy);
+  }
+  alignas(64) double PdotF[nq] = {}, Psum[nq] = {};
+  for (int i = 0; i < dim; ++i)
+    for (int k = 0; k < dim; ++k)
+#pragma omp simd
+      for (int q = 0; q < nq; ++q) {
+        T[i][k][q] = alphas[q] * P3[i][k][q];
+        PdotF[q] += P3[i][k][q] * F3[i][k][q];
+        Psum[q] += P3[i][k][q];
       }
-      if (fields) {
-        for (int i = 0; i < dim; ++i)
-          for (int k = 0; k < dim; ++k) {
-            fields->F[q](i, k) = F[i][k][q];
-            fields->Fbar[q](i, k) = F3(i, k);
-          }
-        fields->P3[q] = r.P;
-      }
+  for (int q = 0; q < nq; ++q) {
+    sums.energy += W[q] * energy[q];
+    sums.dissipation += W[q] * dissipation[q];
+    sums.wave_rate = std::max(sums.wave_rate, wave[q]);  // / l_e^2 below (the stable step)
+    sums.ok = sums.ok && std::isfinite(energy[q]) && std::isfinite(Psum[q]);
+    if constexpr (mean_dilatation) {
+      p[q] = PdotF[q] * (1.0 / dim);  // Kirchhoff pressure tr(tau) / dim of the in-plane block
+      p_sum += W[q] * p[q];
     }
   }
+  if (fields)
+    for (int q = 0; q < nq; ++q)
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) {
+          if (i < dim && k < dim) {
+            fields->F[q](i, k) = F[i][k][q];
+            fields->Fbar[q](i, k) = F3[i][k][q];
+          }
+          fields->P3[q](i, k) = P3[i][k][q];
+        }
+
   if constexpr (mean_dilatation) {
     // Peff_q = alpha Pbar + (pbar - p_q / J_q) cof F_q, cof F = J F^-T (explicit_solid.h).
     const double pbar = p_sum / v_e;

@@ -64,9 +64,6 @@ class J2Plasticity {
     Mat3 inverse_plastic_metric() const { return Mat3::Identity() + inverse_plastic_metric_deviation; }
   };
   static constexpr bool has_history = true;
-  /// evaluate_lanes() exists: the trial state and the elastic response run on several points at
-  /// once (the return map of a yielding point runs per point after them).
-  static constexpr bool has_lanes = true;
 
   /// E [Pa], nu [-], initial yield stress sigma_y0 [Pa], linear hardening modulus H [Pa]
   /// (sigma_y = sigma_y0 + H alpha).

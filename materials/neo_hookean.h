@@ -40,8 +40,6 @@ class NeoHookean {
  public:
   using History = NoHistory;
   static constexpr bool has_history = false;
-  /// evaluate_lanes() exists: the solvers may run several points through the law at once.
-  static constexpr bool has_lanes = true;
 
   NeoHookean(double shear_modulus, double bulk_modulus) : mu_(shear_modulus), kappa_(bulk_modulus) {}
 

@@ -1,6 +1,10 @@
 // The closed set of solid laws a scene can declare, and the one factory both solvers use.
 // Solvers dispatch once per run (std::visit) into loops templated on the law: no virtual call
-// per particle or quadrature point.
+// per particle or quadrature point. Every law has evaluate(F, old, updated) for one point and
+// evaluate_lanes<N> for N points in SIMD lanes (the same arithmetic to a few ulp; a lane's bits
+// depend on its own F and history only), which the stress passes of both solvers call; a law
+// without history takes no history arguments (NeoHookean), one with history takes N pointers
+// to the histories at t_n and N to those it writes (J2Plasticity).
 #pragma once
 
 #include <stdexcept>

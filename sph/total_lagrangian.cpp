@@ -285,25 +285,6 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::deformation_at(std::si
 
 template <int dim, class Law>
 template <bool with_energy>
-SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::stress_at(std::size_t a, bool commit, double& energy,
-                                                                    double& dissipation, std::int64_t& bad,
-                                                                    double& wave, double& strain)
-{
-  // P_a = dW/dF (Eq. 18) at F_a of deformation_at(a), and Q_a.
-  const Mat3 F3 = materials::embed_plane_strain<dim>(F[a]);
-  materials::StressResponse r;
-  if constexpr (Law::has_history)  // in place on commit (the law allows aliasing): no copy, no swap
-    r = law_.evaluate(F3, history_[a], commit ? history_[a] : history_new_[a]);
-  else {
-    History h;
-    r = law_.evaluate(F3, h, h);
-  }
-  commit_stress<with_energy>(a, r.P, materials::inverse_stretch_squared_bound(F3), r.energy_density,
-                             r.dissipation_density, r.wave_modulus, commit, energy, dissipation, bad, wave, strain);
-}
-
-template <int dim, class Law>
-template <bool with_energy>
 SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::commit_stress(std::size_t a, const Mat3& P3, double s2,
                                                                         double energy_density,
                                                                         double dissipation_density,
@@ -341,40 +322,36 @@ SPHFEM_ALWAYS_INLINE void TotalLagrangianSolid<dim, Law>::deformation_and_stress
   // F of the block's particles first, then their laws: the laws' long dependency chains (cube
   // root, divisions) overlap out of order instead of waiting between two row gathers.
   for (int l = 0; l < m; ++l) deformation_at(ids[l]);
-  if constexpr (Law::has_lanes) {
-    // One SIMD lane per particle (NeoHookean / J2Plasticity::evaluate_lanes: the arithmetic of
-    // their evaluate(), to a few ulp, and a lane's numbers depend on its own F and history only, so
-    // a particle gets the same bits in any block: tests/unit/test_material_lanes.cpp); unused
-    // lanes get F = I (and a history of their own, which they leave as it is).
-    alignas(64) double F3[3][3][kStressLanes], P3[3][3][kStressLanes], M[kStressLanes], W[kStressLanes],
-        S2[kStressLanes], D[kStressLanes] = {};
+  // One SIMD lane per particle (NeoHookean / J2Plasticity::evaluate_lanes: the arithmetic of
+  // their evaluate(), to a few ulp, and a lane's numbers depend on its own F and history only, so
+  // a particle gets the same bits in any block: tests/unit/test_material_lanes.cpp); unused
+  // lanes get F = I (and a history of their own, which they leave as it is).
+  alignas(64) double F3[3][3][kStressLanes], P3[3][3][kStressLanes], M[kStressLanes], W[kStressLanes],
+      S2[kStressLanes], D[kStressLanes] = {};
+  for (int l = 0; l < kStressLanes; ++l) {
+    const Mat3 Fl = l < m ? materials::embed_plane_strain<dim>(F[ids[l]]) : Mat3::Identity();
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) F3[i][k][l] = Fl(i, k);
+  }
+  if constexpr (Law::has_history) {
+    // In place on commit (the law allows aliasing): no copy, no swap.
+    History spare;
+    const History* old[kStressLanes];
+    History* updated[kStressLanes];
     for (int l = 0; l < kStressLanes; ++l) {
-      const Mat3 Fl = l < m ? materials::embed_plane_strain<dim>(F[ids[l]]) : Mat3::Identity();
-      for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) F3[i][k][l] = Fl(i, k);
+      old[l] = l < m ? &history_[ids[l]] : &spare;
+      updated[l] = l < m ? (commit ? &history_[ids[l]] : &history_new_[ids[l]]) : &spare;
     }
-    if constexpr (Law::has_history) {
-      // In place on commit (the law allows aliasing), as stress_at.
-      History spare;
-      const History* old[kStressLanes];
-      History* updated[kStressLanes];
-      for (int l = 0; l < kStressLanes; ++l) {
-        old[l] = l < m ? &history_[ids[l]] : &spare;
-        updated[l] = l < m ? (commit ? &history_[ids[l]] : &history_new_[ids[l]]) : &spare;
-      }
-      law_.template evaluate_lanes<kStressLanes>(F3, old, updated, P3, M, with_energy ? W : nullptr, D, S2);
-    } else {
-      law_.template evaluate_lanes<kStressLanes>(F3, P3, M, with_energy ? W : nullptr, S2);
-    }
-    for (int l = 0; l < m; ++l) {
-      Mat3 Pl;
-      for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) Pl(i, k) = P3[i][k][l];
-      commit_stress<with_energy>(ids[l], Pl, S2[l], with_energy ? W[l] : 0.0, D[l], M[l], commit, energy, dissipation,
-                                 bad, wave, strain);
-    }
+    law_.template evaluate_lanes<kStressLanes>(F3, old, updated, P3, M, with_energy ? W : nullptr, D, S2);
   } else {
-    for (int l = 0; l < m; ++l) stress_at<with_energy>(ids[l], commit, energy, dissipation, bad, wave, strain);
+    law_.template evaluate_lanes<kStressLanes>(F3, P3, M, with_energy ? W : nullptr, S2);
+  }
+  for (int l = 0; l < m; ++l) {
+    Mat3 Pl;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) Pl(i, k) = P3[i][k][l];
+    commit_stress<with_energy>(ids[l], Pl, S2[l], with_energy ? W[l] : 0.0, D[l], M[l], commit, energy, dissipation,
+                               bad, wave, strain);
   }
 }
 
@@ -865,7 +842,7 @@ double TotalLagrangianSolid<dim, Law>::current_stable_dt() const
 template <int dim, class Law>
 io::StepLimit TotalLagrangianSolid<dim, Law>::step_limit() const
 {
-  // The argmax of stress_at's reduction, the same expression at the committed state (the law
+  // The argmax of commit_stress's reduction, the same expression at the committed state (the law
   // re-evaluated from its committed history, as committed_response does for the outputs); once per
   // run, over the owned particles under MPI (F is current on its owner only).
   const double rho0 = scene_.material.density, h0 = kernel_.h();

@@ -148,19 +148,17 @@ class TotalLagrangianSolid {
   /// (with_energy) and V_a D to the sums and a to `bad` when the law fails; the internal-force
   /// acceleration -T_a / m_a (Eq. 17). `commit`: the law updates the history in place
   /// (history_[a]), else it writes the scratch history_new_[a] and history_ stays.
-  /// F_a (Eq. 16) of particle a from the gather of row a; stress_at(a) then evaluates the law at
-  /// F[a], and commit_stress stores P_a, Q_a and adds to the sums and bounds what the response gives.
+  /// F_a (Eq. 16) of particle a from the gather of row a; the block's laws then run at F[a]
+  /// (deformation_and_stress_block), and commit_stress stores P_a, Q_a and adds to the sums and
+  /// bounds what the response gives.
   void deformation_at(std::size_t a);
-  template <bool with_energy>
-  void stress_at(std::size_t a, bool commit, double& energy, double& dissipation, std::int64_t& bad, double& wave,
-                 double& strain);
   template <bool with_energy>
   void commit_stress(std::size_t a, const materials::Mat3& P3, double s2, double energy_density,
                      double dissipation_density, double wave_modulus, bool commit, double& energy,
                      double& dissipation, std::int64_t& bad, double& wave, double& strain);
   /// Every pass over F and the law runs in blocks of kStressLanes particles: F of the block (the
-  /// gathers), then its laws, through the law's evaluate_lanes (one SIMD lane per particle) when
-  /// it has one, else stress_at one by one. `ids[l]`, l < m <= kStressLanes, are the particles.
+  /// gathers), then its laws, through the law's evaluate_lanes (one SIMD lane per particle).
+  /// `ids[l]`, l < m <= kStressLanes, are the particles.
   static constexpr int kStressLanes = 8;
   struct Consecutive {  ///< particles a0, a0 + 1, ...
     std::size_t a0;
