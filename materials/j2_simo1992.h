@@ -102,7 +102,24 @@ class J2Plasticity {
       r.wave_modulus = t.wave;
       return r;
     }
-    return plastic_return(F, t, old, updated);
+    // The return map (return_start, the Newton solve, return_finish: the lanes' arithmetic).
+    double f[3][3], sr[3][3], dgamma, a1, a2, a3, beta;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) f[i][k] = F(i, k);
+    return_start(t.s, t.trB, t.norm_s, t.f_tr, sr, dgamma, a1, a2, a3, beta);
+    for (int it = 0; it < kShiftIterations; ++it)
+      if (shift_step(beta, a1, a2, a3)) break;
+    const Returned ret = return_finish(f, t.finvT, sr, beta, dgamma, t.Jm23m1, t.JUp, old.equivalent_plastic_strain);
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) updated.inverse_plastic_metric_deviation(i, k) = ret.G[i][k];
+    updated.equivalent_plastic_strain = ret.alpha;
+    StressResponse r;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) r.P(i, k) = ret.P[i][k];
+    r.energy_density = elastic_energy_density(ret.trB, t.jm1);
+    r.dissipation_density = ret.dissipation;
+    r.wave_modulus = ret.wave;
+    return r;
   }
 
   /// evaluate() at N points at once, one point per lane l: F[i][k][l], the history at t_n
@@ -110,9 +127,9 @@ class J2Plasticity {
   /// `old[l]`) and, when not null, energy[l], dissipation[l] and inverse_stretch2[l]
   /// (materials::inverse_stretch_squared_bound, from the cofactors the stress has anyway).
   /// The trial state and the elastic response run in SIMD lanes (trial(): cube root, no log or
-  /// exp); every lane whose trial state yields (f_tr > 0) then takes the return map from it, one
-  /// lane at a time (scalar and branchy: the Newton solve for det b̄e = 1; in an impact most points
-  /// load elastically or unload at any step).
+  /// exp); when a lane's trial state yields (f_tr > 0), the return map runs in lanes too and is
+  /// selected on the yielding ones (its Newton loop runs until every yielding lane has converged,
+  /// each lane frozen at its own convergence, so a lane's iterations are those of evaluate()).
   /// A lane's bits depend on its own F and history only. The energy's log1p runs after the lanes,
   /// only when asked for (outputs). One compiled copy per binary (NeoHookean::evaluate_lanes).
   template <int N>
@@ -155,34 +172,85 @@ class J2Plasticity {
       JUp[l] = t.JUp;
       ok[l] = t.ok ? 1.0 : 0.0;
     }
+    alignas(64) double yields[N];
+    int n_yielding = 0;
     for (int l = 0; l < N; ++l) {
-      if (ok[l] != 0.0 && f_tr[l] > 0.0) {  // the return map from the lane's trial state
-        Mat3 Fl;
-        Trial t;
+      yields[l] = ok[l] != 0.0 && f_tr[l] > 0.0 ? 1.0 : 0.0;
+      n_yielding += yields[l] != 0.0;
+    }
+    alignas(64) double trB_returned[N];
+    if (n_yielding > 0) {
+      // The return map in lanes too, selected on the yielding lanes (the others run it on a
+      // harmless state: f_tr = 0, |s| = 1).
+      alignas(64) double sr[3][3][N], dgamma[N], a1[N], a2[N], a3[N], beta[N], done[N];
+#pragma omp simd
+      for (int l = 0; l < N; ++l) {
+        double st[3][3], sl[3][3];
+        for (int i = 0; i < 3; ++i)
+          for (int k = 0; k < 3; ++k) st[i][k] = s[i][k][l];
+        const bool y = yields[l] != 0.0;
+        return_start(st, trB[l], y ? norm_s[l] : 1.0, y ? f_tr[l] : 0.0, sl, dgamma[l], a1[l], a2[l], a3[l], beta[l]);
+        for (int i = 0; i < 3; ++i)
+          for (int k = 0; k < 3; ++k) sr[i][k][l] = sl[i][k];
+        done[l] = y ? 0.0 : 1.0;
+      }
+      // Newton, every lane frozen from its own convergence on: the iterations evaluate() takes.
+      for (int it = 0; it < kShiftIterations; ++it) {
+        double all_done = 1.0;
+#pragma omp simd reduction(min : all_done)
+        for (int l = 0; l < N; ++l) {
+          double b = beta[l];
+          const bool converged = shift_step(b, a1[l], a2[l], a3[l]);
+          beta[l] = done[l] != 0.0 ? beta[l] : b;
+          done[l] = done[l] != 0.0 || converged ? 1.0 : 0.0;
+          all_done = std::min(all_done, done[l]);
+        }
+        if (all_done != 0.0) break;
+      }
+      // Written unconditionally (a select into P kept the loop scalar), picked per lane below.
+      alignas(64) double Pr[3][3][N], Gn[3][3][N], wave_returned[N], alpha_n1[N], dissipation_returned[N];
+#pragma omp simd
+      for (int l = 0; l < N; ++l) {
+        double f[3][3], fi[3][3], sl[3][3];
         for (int i = 0; i < 3; ++i)
           for (int k = 0; k < 3; ++k) {
-            Fl(i, k) = F[i][k][l];
-            t.s[i][k] = s[i][k][l];
-            t.finvT[i][k] = finvT[i][k][l];
+            f[i][k] = F[i][k][l];
+            fi[i][k] = finvT[i][k][l];
+            sl[i][k] = sr[i][k][l];
           }
-        t.trB = trB[l];
-        t.norm_s = norm_s[l];
-        t.f_tr = f_tr[l];
-        t.jm1 = jm1[l];
-        t.Jm23m1 = Jm23m1[l];
-        t.JUp = JUp[l];
-        const StressResponse r = plastic_return(Fl, t, *old[l], *updated[l]);
+        const Returned r = return_finish(f, fi, sl, beta[l], dgamma[l], Jm23m1[l], JUp[l], alpha[l]);
         for (int i = 0; i < 3; ++i)
-          for (int k = 0; k < 3; ++k) P[i][k][l] = r.P(i, k);
-        wave[l] = r.wave_modulus;
-        if (energy) energy[l] = r.energy_density;
-        if (dissipation) dissipation[l] = r.dissipation_density;
-        continue;
+          for (int k = 0; k < 3; ++k) {
+            Pr[i][k][l] = r.P[i][k];
+            Gn[i][k][l] = r.G[i][k];
+          }
+        wave_returned[l] = r.wave;
+        trB_returned[l] = r.trB;
+        alpha_n1[l] = r.alpha;
+        dissipation_returned[l] = yields[l] != 0.0 ? r.dissipation : 0.0;
       }
-      if (ok[l] != 0.0 && updated[l] != old[l]) *updated[l] = *old[l];
+      if (dissipation)
+        for (int l = 0; l < N; ++l) dissipation[l] = dissipation_returned[l];
+      for (int l = 0; l < N; ++l)
+        if (yields[l] != 0.0) {
+          Mat3& G_new = updated[l]->inverse_plastic_metric_deviation;
+          for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) {
+              P[i][k][l] = Pr[i][k][l];
+              G_new(i, k) = Gn[i][k][l];
+            }
+          wave[l] = wave_returned[l];
+          updated[l]->equivalent_plastic_strain = alpha_n1[l];
+        }
+    } else if (dissipation) {
+      for (int l = 0; l < N; ++l) dissipation[l] = 0.0;
+    }
+    for (int l = 0; l < N; ++l) {
+      if (yields[l] == 0.0 && ok[l] != 0.0 && updated[l] != old[l]) *updated[l] = *old[l];
       if (energy)
-        energy[l] = ok[l] != 0.0 ? elastic_energy_density(trB[l], jm1[l]) : std::numeric_limits<double>::quiet_NaN();
-      if (dissipation) dissipation[l] = 0.0;
+        energy[l] = ok[l] == 0.0   ? std::numeric_limits<double>::quiet_NaN()
+                    : yields[l] != 0.0 ? elastic_energy_density(trB_returned[l], jm1[l])
+                                       : elastic_energy_density(trB[l], jm1[l]);
     }
   }
 
@@ -299,41 +367,90 @@ class J2Plasticity {
     return trial(f, g, h.equivalent_plastic_strain);
   }
 
-  /// The return of a yielding trial state t (f_tr > 0): Box 9.1 with det b̄e = 1 (banner).
-  StressResponse plastic_return(const Mat3& F, const Trial& t, const History& old, History& updated) const
+  /// The return map of a yielding trial state (f_tr > 0; banner: Box 9.1 with det b̄e = 1) in plain
+  /// scalars, in three parts that the lanes run as three SIMD loops and evaluate() one after the
+  /// other: return_start (the radial return of s, the invariants of A = s/mu and Newton's first
+  /// guess for the shift beta of b̄e - I = A + beta I), shift_step (Newton on det(I + A + beta I) = 1:
+  ///   beta (3 + 3 beta + beta^2) + a1 (1 + beta)^2 + a2 (1 + beta) + a3 = 0,
+  /// a point stops when its own step is below 1e-17 (1 + |beta|)), and return_finish (C_p^{-1},
+  /// alpha, the stress, the dissipation and the wave bound).
+  static constexpr int kShiftIterations = 20;
+  struct Returned {
+    double P[3][3];
+    double G[3][3];  ///< C_p^{-1} - I at t_{n+1} (symmetric)
+    double alpha, trB, dissipation, wave;
+  };
+  SPHFEM_ALWAYS_INLINE void return_start(const double (&s_tr)[3][3], double trB, double norm_s, double f_tr,
+                                         double (&s)[3][3], double& dgamma, double& a1, double& a2, double& a3,
+                                         double& beta) const
   {
-    Mat3 s_tr, FinvT;
+    const double mu_bar = mu_ * (1.0 + trB / 3.0);
+    dgamma = f_tr / (2.0 * mu_bar + 2.0 / 3.0 * H_);
+    const double factor = 1.0 - 2.0 * mu_bar * dgamma / norm_s;
+    double A[3][3];
     for (int i = 0; i < 3; ++i)
       for (int k = 0; k < 3; ++k) {
-        s_tr(i, k) = t.s[i][k];
-        FinvT(i, k) = t.finvT[i][k];
+        s[i][k] = factor * s_tr[i][k];
+        A[i][k] = s[i][k] / mu_;
       }
-    const double alpha_n = old.equivalent_plastic_strain;
-    const double mu_bar = mu_ * (1.0 + t.trB / 3.0);
-    const double dgamma = t.f_tr / (2.0 * mu_bar + 2.0 / 3.0 * H_);
-    const Mat3 s = (1.0 - 2.0 * mu_bar * dgamma / t.norm_s) * s_tr;
-    Mat3 B = s / mu_;  // b̄e - I = s/mu + beta I, det b̄e = 1
-    B.diagonal().array() += unimodular_shift(B);
-    // C_p^{-1} - I = J^{2/3} F^{-1} (I + B) F^{-T} - I, with F^{-1} = I + K, K = -F^{-1} H.
-    const Mat3 Finv = FinvT.transpose();
-    const Mat3 K = -Finv * (F - Mat3::Identity());
-    const Mat3 X = K + K.transpose() + K * K.transpose() + Finv * B * FinvT;
-    const double J23m1 = -t.Jm23m1 / (1.0 + t.Jm23m1);  // J^{2/3} - 1 = 1 / J^{-2/3} - 1, no cancellation
-    Mat3 G = (1.0 + J23m1) * X;
-    G.diagonal().array() += J23m1;
-    updated.inverse_plastic_metric_deviation = 0.5 * (G + G.transpose());
-    updated.equivalent_plastic_strain = alpha_n + kSqrt23 * dgamma;
-
-    Mat3 tau = s;
-    tau.diagonal().array() += t.JUp;
-    StressResponse r;
-    r.P = tau * FinvT;
-    r.energy_density = elastic_energy_density(B.trace(), t.jm1);
+    a1 = A[0][0] + A[1][1] + A[2][2];
+    a2 = A[0][0] * A[1][1] + A[1][1] * A[2][2] + A[0][0] * A[2][2] - A[0][1] * A[1][0] - A[1][2] * A[2][1] -
+         A[0][2] * A[2][0];
+    a3 = A[0][0] * (A[1][1] * A[2][2] - A[1][2] * A[2][1]) - A[0][1] * (A[1][0] * A[2][2] - A[1][2] * A[2][0]) +
+         A[0][2] * (A[1][0] * A[2][1] - A[1][1] * A[2][0]);
+    beta = -(a1 + a2 + a3) / 3.0;
+  }
+  SPHFEM_ALWAYS_INLINE static bool shift_step(double& beta, double a1, double a2, double a3)
+  {
+    const double l = 1.0 + beta;
+    const double g = beta * (3.0 + 3.0 * beta + beta * beta) + a1 * l * l + a2 * l + a3;
+    const double dg = 3.0 * l * l + 2.0 * a1 * l + a2;
+    const double step = g / dg;
+    beta -= step;
+    return std::abs(step) <= 1e-17 * (1.0 + std::abs(beta));
+  }
+  SPHFEM_ALWAYS_INLINE Returned return_finish(const double (&f)[3][3], const double (&finvT)[3][3],
+                                              const double (&s)[3][3], double beta, double dgamma, double Jm23m1,
+                                              double JUp, double alpha_n) const
+  {
+    Returned r;
+    double B[3][3];  // b̄e - I = s/mu + beta I
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) B[i][k] = s[i][k] / mu_ + (i == k ? beta : 0.0);
+    // C_p^{-1} - I = J^{2/3} F^{-1} (I + B) F^{-T} - I, with F^{-1} = I + K, K = -F^{-1} H:
+    // X = K + K^T + K K^T + F^{-1} B F^{-T}, C_p^{-1} - I = J^{2/3} X + (J^{2/3} - 1) I.
+    double K[3][3], BF[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) {
+        K[i][k] = -(finvT[0][i] * (f[0][k] - (k == 0 ? 1.0 : 0.0)) + finvT[1][i] * (f[1][k] - (k == 1 ? 1.0 : 0.0)) +
+                    finvT[2][i] * (f[2][k] - (k == 2 ? 1.0 : 0.0)));
+        BF[i][k] = B[i][0] * finvT[0][k] + B[i][1] * finvT[1][k] + B[i][2] * finvT[2][k];  // B F^{-T}
+      }
+    const double J23m1 = -Jm23m1 / (1.0 + Jm23m1);  // J^{2/3} - 1 = 1 / J^{-2/3} - 1, no cancellation
+    double G[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) {
+        const double X = K[i][k] + K[k][i] + (K[i][0] * K[k][0] + K[i][1] * K[k][1] + K[i][2] * K[k][2]) +
+                         (finvT[0][i] * BF[0][k] + finvT[1][i] * BF[1][k] + finvT[2][i] * BF[2][k]);
+        G[i][k] = (1.0 + J23m1) * X + (i == k ? J23m1 : 0.0);
+      }
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) r.G[i][k] = 0.5 * (G[i][k] + G[k][i]);
+    r.alpha = alpha_n + kSqrt23 * dgamma;
+    // P = (s + J U' I) F^{-T}
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k)
+        r.P[i][k] = (s[i][0] + (i == 0 ? JUp : 0.0)) * finvT[0][k] + (s[i][1] + (i == 1 ? JUp : 0.0)) * finvT[1][k] +
+                    (s[i][2] + (i == 2 ? JUp : 0.0)) * finvT[2][k];
+    r.trB = B[0][0] + B[1][1] + B[2][2];
     // int sigma_y(alpha) dalpha over the update, exact for linear hardening (banner).
-    r.dissipation_density = (sigma_y0_ + 0.5 * H_ * (2.0 * alpha_n + kSqrt23 * dgamma)) * (kSqrt23 * dgamma);
+    r.dissipation = (sigma_y0_ + 0.5 * H_ * (2.0 * alpha_n + kSqrt23 * dgamma)) * (kSqrt23 * dgamma);
     // The elastic bound at the returned state (b̄e = I + B, s): the return only softens the
     // deviatoric tangent (materials/wave_speed.h).
-    r.wave_modulus = kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + B.trace() / 3.0), s.norm(), t.JUp);
+    double s2 = 0.0;
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) s2 += s[i][k] * s[i][k];
+    r.wave = kirchhoff_wave_modulus(kappa_, mu_ * (1.0 + r.trB / 3.0), std::sqrt(s2), JUp);
     return r;
   }
 
@@ -341,26 +458,6 @@ class J2Plasticity {
   double elastic_energy_density(double trB, double jm1) const
   {
     return 0.5 * mu_ * trB + 0.25 * kappa_ * (jm1 * (2.0 + jm1) - 2.0 * std::log1p(jm1));
-  }
-
-  /// beta with det((1 + beta) I + A) = 1 for a (nearly) traceless symmetric A, by Newton on
-  /// beta (3 + 3 beta + beta^2) + a1 (1+beta)^2 + a2 (1+beta) + a3 = 0 (a1, a2, a3 the invariants of A).
-  static double unimodular_shift(const Mat3& A)
-  {
-    const double a1 = A.trace();
-    const double a2 = A(0, 0) * A(1, 1) + A(1, 1) * A(2, 2) + A(0, 0) * A(2, 2) - A(0, 1) * A(1, 0) -
-                      A(1, 2) * A(2, 1) - A(0, 2) * A(2, 0);
-    const double a3 = A.determinant();
-    double beta = -(a1 + a2 + a3) / 3.0;
-    for (int it = 0; it < 20; ++it) {
-      const double l = 1.0 + beta;
-      const double g = beta * (3.0 + 3.0 * beta + beta * beta) + a1 * l * l + a2 * l + a3;
-      const double dg = 3.0 * l * l + 2.0 * a1 * l + a2;
-      const double step = g / dg;
-      beta -= step;
-      if (std::abs(step) <= 1e-17 * (1.0 + std::abs(beta))) break;
-    }
-    return beta;
   }
 
   static StressResponse failed(History&)
