@@ -210,11 +210,12 @@ TEST(J2Lanes, EveryLaneIsTheScalarEvaluateToRoundingLoadingUnloadingAndFailed)
   // compression, the Taylor bar's impact face), F near them so that some lanes yield and some
   // unload; one inverted lane. Every lane: stress, M_tau, lambda_min^-2, energy, dissipation and
   // the updated history against evaluate() on the same point.
-  // Tolerances: both paths run the same arithmetic, contracted into FMAs differently (the vector
-  // loop; evaluate() inlined here and inside the lanes), so they differ by rounding. The trial
+  // Tolerances: both paths run the same arithmetic (trial, return_start, shift_step,
+  // return_finish), contracted into FMAs differently (the lanes' vector loops; evaluate() inlined
+  // here), so they differ by rounding. The trial
   // b - I = H + H^T + H H^T + F G F^T sums terms of size |F|^2 (1 + |G|) that cancel to the
   // elastic strain (~1e-2), so the stress's rounding is a few ulp of mu |F|^2 (1 + |G|) (measured
-  // at most 2e-17 of it; bound 1e-15); M_tau likewise; the energy sums terms of both signs of size
+  // at most 1.4e-17 of it with the return per point; bound 1e-15); M_tau likewise; the energy sums terms of both signs of size
   // (mu + kappa) |F|^2 (1 + |G|). The updated history's G and alpha: a few ulp of their size.
   const J2Plasticity law = copper();
   const double scale = law.shear_modulus() + law.bulk_modulus();
