@@ -299,13 +299,7 @@ class J2Plasticity {
     double h[3][3], c[3][3];
     for (int i = 0; i < 3; ++i)
       for (int k = 0; k < 3; ++k) h[i][k] = f[i][k] - (i == k ? 1.0 : 0.0);
-    for (int i = 0; i < 3; ++i) {
-      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
-      for (int k = 0; k < 3; ++k) {
-        const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-        c[i][k] = f[i1][k1] * f[i2][k2] - f[i1][k2] * f[i2][k1];
-      }
-    }
+    cofactor(f, c);  // F^-T = cof F / J
     Trial t;
     // det(I + H) - 1 = tr H + I2(H) + det H, without the cancellation of det F - 1.
     const double i2 = h[0][0] * h[1][1] + h[1][1] * h[2][2] + h[0][0] * h[2][2] - h[0][1] * h[1][0] -

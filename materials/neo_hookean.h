@@ -145,13 +145,7 @@ class NeoHookean {
   {
     // cof(F)_ik = dJ / dF_ik, F^-T = cof(F) / J.
     double c[3][3];
-    for (int i = 0; i < 3; ++i) {
-      const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
-      for (int k = 0; k < 3; ++k) {
-        const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-        c[i][k] = f[i1][k1] * f[i2][k2] - f[i1][k2] * f[i2][k1];
-      }
-    }
+    cofactor(f, c);
     Point pt;
     pt.J = f[0][0] * c[0][0] + f[0][1] * c[0][1] + f[0][2] * c[0][2];
     double I1 = 0.0;

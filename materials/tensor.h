@@ -55,7 +55,6 @@ inline Eigen::Matrix<double, dim, dim> restrict_plane_strain(const Mat3& A)
   return A.template topLeftCorner<dim, dim>();
 }
 
-/// Cauchy stress from the first Piola-Kirchhoff stress, Eq. (19): J sigma = P F^T.
 /// Cube root of a positive normal double: exponent/3 bit guess (within ~5 %), then three Halley
 /// steps y <- y (y^3 + 2x) / (2y^3 + x) (cubic convergence: 5e-2 -> 1e-5 -> 1e-15 -> rounding);
 /// within 1e-15 of std::cbrt, at less than half its cost (the FE F-bar factor runs it 8 times per
@@ -79,6 +78,20 @@ inline double cube_root(double x)
   return y;
 }
 
+/// The cofactor matrix cof(F)_ik = dJ / dF_ik (F^-T = cof F / J, J = sum_k F_0k cof(F)_0k), in
+/// plain scalars: the laws' SIMD lanes and the stretch bound share it (materials/wave_speed.h).
+SPHFEM_ALWAYS_INLINE void cofactor(const double (&f)[3][3], double (&c)[3][3])
+{
+  for (int i = 0; i < 3; ++i) {
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      c[i][k] = f[i1][k1] * f[i2][k2] - f[i1][k2] * f[i2][k1];
+    }
+  }
+}
+
+/// Cauchy stress from the first Piola-Kirchhoff stress, Eq. (19): J sigma = P F^T.
 inline Mat3 cauchy_from_piola(const Mat3& P, const Mat3& F) { return P * F.transpose() / F.determinant(); }
 
 }  // namespace sphfem::materials

@@ -76,15 +76,11 @@ SPHFEM_ALWAYS_INLINE double inverse_stretch_squared_bound(const double (&c)[3][3
 /// a non-finite F.
 inline double inverse_stretch_squared_bound(const Mat3& F)
 {
-  double c[3][3];
-  for (int i = 0; i < 3; ++i) {
-    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
-    for (int k = 0; k < 3; ++k) {
-      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-      c[i][k] = F(i1, k1) * F(i2, k2) - F(i1, k2) * F(i2, k1);
-    }
-  }
-  const double J = F(0, 0) * c[0][0] + F(0, 1) * c[0][1] + F(0, 2) * c[0][2];
+  double f[3][3], c[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) f[i][k] = F(i, k);
+  cofactor(f, c);
+  const double J = f[0][0] * c[0][0] + f[0][1] * c[0][1] + f[0][2] * c[0][2];
   if (!(J > 0.0) || !std::isfinite(J)) return std::numeric_limits<double>::infinity();
   return inverse_stretch_squared_bound(c, J);
 }
