@@ -104,8 +104,9 @@ inline double element_length_squared(const double (&xe)[dim][nv], double v_e)
 /// law at every point, Peff_q (explicit_solid.h), and the element's nodal forces
 /// force[a * dim + i] = sum_q JxW_q (Peff_q grad_X N_a(X_q))_i. `old`/`updated` are the cell's nq
 /// history slots (null for laws without history); `fields` is filled when non-null.
-/// flatten: the law's evaluate() inlined here keeps its stress in registers (a call returning the
-/// response through memory cost a third of the element time in store-forwarding stalls).
+/// flatten: every call but the law's evaluate_lanes (one compiled copy per binary, noinline) is
+/// inlined here (a call returning a point's response through memory once cost a third of the
+/// element time in store-forwarding stalls).
 template <int dim, class Law, bool mean_dilatation>
 [[gnu::flatten]] inline detail::CellSums cell_kernel(const Q1Geometry<dim>& g, const Law& law, std::size_t c,
                                                      const Eigen::Matrix<double, dim, 1>* x,
@@ -209,7 +210,6 @@ template <int dim, class Law, bool mean_dilatation>
           }
           fields->P3[q](i, k) = P3[i][k][q];
         }
-
   if constexpr (mean_dilatation) {
     // Peff_q = alpha Pbar + (pbar - p_q / J_q) cof F_q, cof F = J F^-T (explicit_solid.h).
     const double pbar = p_sum / v_e;
