@@ -166,8 +166,9 @@ History strained_history(const J2Plasticity& law, const Mat3& F_end, int n)
   return h;
 }
 
-/// A state near the yield surface: F within a few yield strains (~0.4 %) of the identity, or of a
-/// large pre-strain for the plastic histories; lanes then split between loading and unloading.
+/// A state near F0: entries perturbed by a fraction of a yield strain (~0.3 %) about the identity
+/// (elastic) or about a large pre-strain on the yield surface (lanes split between loading and
+/// unloading).
 Mat3 near(const Mat3& F0, std::mt19937_64& rng, double amplitude)
 {
   std::uniform_real_distribution<double> entry(-amplitude, amplitude);
@@ -192,7 +193,10 @@ struct J2Block {
       for (int k = 0; k < 3; ++k) F[i][k][l] = Fl(i, k);
     hist[l] = h;
   }
-  void run(const J2Plasticity& law) { law.evaluate_lanes<N>(F, old_p, updated_p, P, wave, energy, dissipation, stretch2); }
+  void run(const J2Plasticity& law)
+  {
+    law.evaluate_lanes<N>(F, old_p, updated_p, P, wave, energy, dissipation, stretch2);
+  }
   Mat3 stress(int l) const
   {
     Mat3 Pl;
@@ -212,10 +216,10 @@ TEST(J2Lanes, EveryLaneIsTheScalarEvaluateToRoundingLoadingUnloadingAndFailed)
   // the updated history against evaluate() on the same point.
   // Tolerances: both paths run the same arithmetic (trial, return_start, shift_step,
   // return_finish), contracted into FMAs differently (the lanes' vector loops; evaluate() inlined
-  // here), so they differ by rounding. The trial
-  // b - I = H + H^T + H H^T + F G F^T sums terms of size |F|^2 (1 + |G|) that cancel to the
-  // elastic strain (~1e-2), so the stress's rounding is a few ulp of mu |F|^2 (1 + |G|) (measured
-  // at most 1.4e-17 of it with the return per point; bound 1e-15); M_tau likewise; the energy sums terms of both signs of size
+  // here), so they differ by rounding. The trial b - I = H + H^T + H H^T + F G F^T sums terms of
+  // size |F|^2 (1 + |G|) that cancel to the elastic strain (~1e-2), so the stress's rounding is a
+  // few ulp of mu |F|^2 (1 + |G|) (measured at most 1.4e-17 of it with the return still per point;
+  // bound 1e-15); M_tau likewise; the energy sums terms of both signs of size
   // (mu + kappa) |F|^2 (1 + |G|). The updated history's G and alpha: a few ulp of their size.
   const J2Plasticity law = copper();
   const double scale = law.shear_modulus() + law.bulk_modulus();
